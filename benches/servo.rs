@@ -1,0 +1,165 @@
+//! Criterion benches of the control-loop pieces: descriptors, shift search,
+//! interaction matrix + law, a full step of every law, rotation estimation.
+//!
+//! Run: `cargo bench -p fsvs-core` (HTML in target/criterion).
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use fsvs_core::descriptors::fourier_descriptors;
+use fsvs_core::geometry::{pose_to_matrix, project_points};
+use fsvs_core::interaction::{interaction_matrix, Depths, DofMask};
+use fsvs_core::laws::{
+    CorrespondenceFreeIbvs, FourierIbvs, Ibvs, InteractionMode, PathFollowingServo, PathOptions,
+    RotationSource, StraightLineServo,
+};
+use fsvs_core::rotation::{Axes, RotationEstimator, RotationModel, RotationOptions};
+use fsvs_core::shift::{ShiftEstimator, ShiftMethod};
+use fsvs_core::Point2;
+
+const SIZES: [usize; 6] = [64, 128, 256, 1024, 4096, 16384];
+
+/// A smooth asymmetric target (metres, plane z = 0).
+fn target(n: usize) -> Vec<[f64; 3]> {
+    (0..n)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / n as f64;
+            let r = 0.08
+                * (1.0 + 0.2 * (2.0 * t).cos() + 0.1 * (3.0 * t).sin() + 0.05 * (5.0 * t).cos());
+            [r * t.cos(), r * t.sin(), 0.0]
+        })
+        .collect()
+}
+
+/// Desired and current views (current rolled by 17 samples), with desired depths.
+fn views(n: usize) -> (Vec<Point2>, Vec<f64>, Vec<Point2>) {
+    let obj = target(n);
+    let desired_pose = pose_to_matrix(&[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]).unwrap_or_default();
+    let current_pose = pose_to_matrix(&[0.03, -0.02, 1.15, 8.0, -6.0, 20.0]).unwrap_or_default();
+    let (d, z) = project_points(&desired_pose, &obj).unwrap_or_default();
+    let (c, _) = project_points(&current_pose, &obj).unwrap_or_default();
+    let s = 17 % n;
+    let c: Vec<Point2> = (0..n).map(|m| c[(m + s) % n]).collect();
+    (d, z, c)
+}
+
+fn bench_pieces(cr: &mut Criterion) {
+    let mut g = cr.benchmark_group("pieces");
+    for &n in &SIZES {
+        let (d, z, c) = views(n);
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_with_input(BenchmarkId::new("descriptors", n), &c, |b, c| {
+            b.iter(|| fourier_descriptors(black_box(c)))
+        });
+        for m in [
+            ShiftMethod::Affine,
+            ShiftMethod::Similarity,
+            ShiftMethod::Phase,
+        ] {
+            let Ok(mut est) = ShiftEstimator::new(&d, m) else {
+                continue;
+            };
+            g.bench_with_input(
+                BenchmarkId::new(format!("shift_{}", m.name()), n),
+                &c,
+                |b, c| b.iter(|| est.estimate(black_box(c))),
+            );
+        }
+        let depth = Depths::PerPoint(z.clone());
+        g.bench_with_input(BenchmarkId::new("interaction_matrix", n), &c, |b, c| {
+            b.iter(|| interaction_matrix(black_box(c), &depth))
+        });
+    }
+    g.finish();
+}
+
+fn bench_laws(cr: &mut Criterion) {
+    let mut g = cr.benchmark_group("step");
+    for &n in &SIZES {
+        let (d, z, c) = views(n);
+        let aligned: Vec<Point2> = (0..n).map(|m| c[(m + n - 17 % n) % n]).collect();
+        let depth = Depths::PerPoint(z.clone());
+        g.throughput(Throughput::Elements(n as u64));
+        let all = DofMask::all();
+        if let Ok(mut law) = Ibvs::new(&d, depth.clone(), 0.5, InteractionMode::Desired, all, 1e-6)
+        {
+            g.bench_with_input(BenchmarkId::new("ibvs_desired", n), &aligned, |b, c| {
+                b.iter(|| law.velocity(black_box(c), None))
+            });
+        }
+        if let Ok(mut law) = Ibvs::new(&d, depth.clone(), 0.5, InteractionMode::Current, all, 1e-6)
+        {
+            g.bench_with_input(BenchmarkId::new("ibvs_current", n), &aligned, |b, c| {
+                b.iter(|| law.velocity(black_box(c), None))
+            });
+        }
+        if let Ok(mut law) = FourierIbvs::new(
+            &d,
+            depth.clone(),
+            0.5,
+            None,
+            None,
+            InteractionMode::Desired,
+            all,
+            1e-6,
+        ) {
+            g.bench_with_input(BenchmarkId::new("fourier_ibvs", n), &aligned, |b, c| {
+                b.iter(|| law.velocity(black_box(c), None))
+            });
+        }
+        if let Ok(mut law) = CorrespondenceFreeIbvs::new(
+            &d,
+            depth.clone(),
+            0.5,
+            ShiftMethod::Affine,
+            InteractionMode::Desired,
+            all,
+            false,
+            1e-6,
+        ) {
+            g.bench_with_input(BenchmarkId::new("correspondence_free", n), &c, |b, c| {
+                b.iter(|| law.velocity(black_box(c), None))
+            });
+        }
+        for (name, src) in [
+            ("straight_line_fourier", RotationSource::Fourier),
+            ("straight_line_homography", RotationSource::Homography),
+        ] {
+            if n > 4096 {
+                continue;
+            }
+            if let Ok(mut law) =
+                StraightLineServo::new(&d, depth.clone(), 0.5, None, all, src, None, None)
+            {
+                g.bench_with_input(BenchmarkId::new(name, n), &aligned, |b, c| {
+                    b.iter(|| law.velocity(black_box(c)))
+                });
+            }
+        }
+        if let Ok(mut law) = PathFollowingServo::new(&d, depth.clone(), &[], PathOptions::default())
+        {
+            let pose = pose_to_matrix(&[0.03, -0.02, -0.15, 8.0, -6.0, 20.0]).unwrap_or_default();
+            g.bench_with_input(BenchmarkId::new("path_following", n), &aligned, |b, c| {
+                b.iter(|| law.velocity(black_box(c), &pose))
+            });
+        }
+        if n <= 4096 {
+            if let Ok(mut est) = RotationEstimator::new(&d) {
+                let opts = RotationOptions {
+                    axes: Axes([true, true, true]),
+                    model: RotationModel::Scale,
+                    ..RotationOptions::default()
+                };
+                g.bench_with_input(
+                    BenchmarkId::new("estimate_rotation_xyz", n),
+                    &aligned,
+                    |b, c| b.iter(|| est.estimate(black_box(c), &opts)),
+                );
+            }
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_pieces, bench_laws);
+criterion_main!(benches);

@@ -1,0 +1,388 @@
+//! Closed planar contours: validation, orientation, area, centroid and
+//! uniform arc-length resampling.
+//!
+//! A contour is a closed sequence of `N ≥ 8` points `p_n = [x_n, y_n]`; the
+//! segment `p_{N-1} → p_0` closes it. The canonical orientation is the one
+//! with a positive shoelace area `A = ½ Σ (x_n y_{n+1} − x_{n+1} y_n)` in the
+//! coordinates given (with image coordinates, y down, that is clockwise on
+//! the screen).
+
+use thiserror::Error;
+
+use crate::Point2;
+
+/// The fewest points a contour may have.
+pub const MIN_POINTS: usize = 8;
+
+/// Relative area below which a contour counts as degenerate: `|A| ≤ 1e-10·extent²`.
+pub const DEGENERATE_AREA: f64 = 1e-10;
+
+/// Errors of contour validation and processing.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ContourError {
+    /// Fewer than [`MIN_POINTS`] points.
+    #[error("{name}: a contour needs at least {min} points, got {got}")]
+    TooFewPoints {
+        /// Argument name.
+        name: &'static str,
+        /// The minimum.
+        min: usize,
+        /// The number given.
+        got: usize,
+    },
+    /// A coordinate is NaN or infinite.
+    #[error("{name}: point {index} is not finite ({x}, {y}); coordinates must be finite numbers")]
+    NonFinite {
+        /// Argument name.
+        name: &'static str,
+        /// Index of the point.
+        index: usize,
+        /// Its x.
+        x: f64,
+        /// Its y.
+        y: f64,
+    },
+    /// The contour encloses (almost) no area: all points coincide or lie on a line.
+    #[error(
+        "{name}: the contour is degenerate (area {area:e} for an extent of {extent:e}); \
+         the points must enclose a non-zero area"
+    )]
+    Degenerate {
+        /// Argument name.
+        name: &'static str,
+        /// Its shoelace area.
+        area: f64,
+        /// Its bounding-box diagonal.
+        extent: f64,
+    },
+    /// Two arrays that must have the same length do not.
+    #[error("{name} has {got} entries but {other} has {expected}; they must have the same length")]
+    LengthMismatch {
+        /// The argument with the wrong length.
+        name: &'static str,
+        /// Its length.
+        got: usize,
+        /// The argument it is compared with.
+        other: &'static str,
+        /// The expected length.
+        expected: usize,
+    },
+    /// A resampling count below [`MIN_POINTS`].
+    #[error("n must be at least {min} points, got {got}")]
+    BadCount {
+        /// The minimum.
+        min: usize,
+        /// The number given.
+        got: usize,
+    },
+    /// A value that must be finite is not.
+    #[error("{name} must be a finite number, got {value}")]
+    NonFiniteValue {
+        /// Argument name.
+        name: &'static str,
+        /// The value.
+        value: f64,
+    },
+}
+
+/// Checks that every coordinate is finite and there are at least [`MIN_POINTS`] points.
+pub fn check_points(points: &[Point2], name: &'static str) -> Result<(), ContourError> {
+    if points.len() < MIN_POINTS {
+        return Err(ContourError::TooFewPoints {
+            name,
+            min: MIN_POINTS,
+            got: points.len(),
+        });
+    }
+    if let Some(index) = points
+        .iter()
+        .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+    {
+        let p = points[index];
+        return Err(ContourError::NonFinite {
+            name,
+            index,
+            x: p[0],
+            y: p[1],
+        });
+    }
+    Ok(())
+}
+
+/// Full validation: [`check_points`] plus a non-degenerate area
+/// (`|A| > 1e-10 · d²`, `d` the bounding-box diagonal). Returns the signed area.
+pub fn validate(points: &[Point2], name: &'static str) -> Result<f64, ContourError> {
+    check_points(points, name)?;
+    let area = signed_area(points);
+    let extent = bbox_diagonal(points);
+    if !(extent > 0.0 && area.abs() > DEGENERATE_AREA * extent * extent) {
+        return Err(ContourError::Degenerate { name, area, extent });
+    }
+    Ok(area)
+}
+
+/// Checks that two contours have the same length.
+pub fn check_same_length(
+    a: &[Point2],
+    a_name: &'static str,
+    b: &[Point2],
+    b_name: &'static str,
+) -> Result<(), ContourError> {
+    if a.len() != b.len() {
+        return Err(ContourError::LengthMismatch {
+            name: a_name,
+            got: a.len(),
+            other: b_name,
+            expected: b.len(),
+        });
+    }
+    Ok(())
+}
+
+fn bbox_diagonal(points: &[Point2]) -> f64 {
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    for p in points {
+        x0 = x0.min(p[0]);
+        x1 = x1.max(p[0]);
+        y0 = y0.min(p[1]);
+        y1 = y1.max(p[1]);
+    }
+    (x1 - x0).hypot(y1 - y0)
+}
+
+/// Mean of the points `(1/N) Σ p_n` (the DC term of the descriptors divided by N).
+pub fn mean(points: &[Point2]) -> Point2 {
+    let n = points.len().max(1) as f64;
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |(sx, sy), p| (sx + p[0], sy + p[1]));
+    [sx / n, sy / n]
+}
+
+/// Signed shoelace area `A = ½ Σ (x_n y_{n+1} − x_{n+1} y_n)` (units²), computed
+/// about the mean for accuracy far from the origin.
+pub fn signed_area(points: &[Point2]) -> f64 {
+    let n = points.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let m = mean(points);
+    let mut twice = 0.0;
+    for i in 0..n {
+        let a = points[i];
+        let b = points[(i + 1) % n];
+        twice += (a[0] - m[0]) * (b[1] - m[1]) - (b[0] - m[0]) * (a[1] - m[1]);
+    }
+    0.5 * twice
+}
+
+/// Area centroid of the closed polygon:
+/// `c = (1/6A) Σ (p_n + p_{n+1}) (x_n y_{n+1} − x_{n+1} y_n)`.
+///
+/// Validates the contour (finite, `N ≥ 8`, non-degenerate).
+pub fn centroid(points: &[Point2]) -> Result<Point2, ContourError> {
+    let area = validate(points, "points")?;
+    let m = mean(points);
+    let n = points.len();
+    let (mut cx, mut cy) = (0.0, 0.0);
+    for i in 0..n {
+        let a = [points[i][0] - m[0], points[i][1] - m[1]];
+        let j = (i + 1) % n;
+        let b = [points[j][0] - m[0], points[j][1] - m[1]];
+        let cross = a[0] * b[1] - b[0] * a[1];
+        cx += (a[0] + b[0]) * cross;
+        cy += (a[1] + b[1]) * cross;
+    }
+    Ok([m[0] + cx / (6.0 * area), m[1] + cy / (6.0 * area)])
+}
+
+/// The contour in canonical (positive-area) orientation. A contour with a
+/// negative area is reversed keeping its first point: `[p0, p_{N-1}, …, p1]`.
+pub fn orient(points: &[Point2]) -> Result<Vec<Point2>, ContourError> {
+    let area = validate(points, "points")?;
+    let mut out = points.to_vec();
+    if area < 0.0 {
+        reverse_keep_first(&mut out);
+    }
+    Ok(out)
+}
+
+/// Reverses the traversal in place while keeping the first point first.
+pub fn reverse_keep_first(points: &mut [Point2]) {
+    if points.len() > 1 {
+        points[1..].reverse();
+    }
+}
+
+/// `n` points uniformly spaced in arc length along the closed polyline,
+/// the first at `points[0]`: point `j` lies at arc length `j·L/n` (`L` the perimeter).
+///
+/// Errors on fewer than 8 input points, non-finite values, `n < 8`, or a zero perimeter.
+pub fn resample(points: &[Point2], n: usize) -> Result<Vec<Point2>, ContourError> {
+    let mut out = vec![[0.0; 2]; n];
+    resample_into(points, &mut out)?;
+    Ok(out)
+}
+
+/// [`resample`] into a caller-provided buffer (its length is the count `n`).
+pub fn resample_into(points: &[Point2], out: &mut [Point2]) -> Result<(), ContourError> {
+    check_points(points, "points")?;
+    let n = out.len();
+    if n < MIN_POINTS {
+        return Err(ContourError::BadCount {
+            min: MIN_POINTS,
+            got: n,
+        });
+    }
+    let m = points.len();
+    let seg = |i: usize| -> f64 {
+        let a = points[i];
+        let b = points[(i + 1) % m];
+        (b[0] - a[0]).hypot(b[1] - a[1])
+    };
+    let perimeter: f64 = (0..m).map(seg).sum();
+    let extent = bbox_diagonal(points);
+    if !(perimeter > 0.0 && extent > 0.0) {
+        return Err(ContourError::Degenerate {
+            name: "points",
+            area: 0.0,
+            extent,
+        });
+    }
+    let step = perimeter / n as f64;
+    let mut i = 0usize; // current segment
+    let mut start = 0.0; // arc length at points[i]
+    let mut len = seg(0);
+    for (j, o) in out.iter_mut().enumerate() {
+        let target = j as f64 * step;
+        while i + 1 < m && start + len < target {
+            start += len;
+            i += 1;
+            len = seg(i);
+        }
+        let a = points[i];
+        let b = points[(i + 1) % m];
+        let t = if len > 0.0 {
+            ((target - start) / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        *o = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn square(n_side: usize) -> Vec<Point2> {
+        let mut p = Vec::new();
+        for i in 0..n_side {
+            p.push([i as f64 / n_side as f64, 0.0]);
+        }
+        for i in 0..n_side {
+            p.push([1.0, i as f64 / n_side as f64]);
+        }
+        for i in 0..n_side {
+            p.push([1.0 - i as f64 / n_side as f64, 1.0]);
+        }
+        for i in 0..n_side {
+            p.push([0.0, 1.0 - i as f64 / n_side as f64]);
+        }
+        p
+    }
+
+    #[test]
+    fn area_and_centroid_of_square() -> Result<(), ContourError> {
+        let sq = square(3);
+        assert!((signed_area(&sq) - 1.0).abs() < 1e-12);
+        let c = centroid(&sq)?;
+        assert!((c[0] - 0.5).abs() < 1e-12 && (c[1] - 0.5).abs() < 1e-12);
+        let o = orient(&sq.iter().rev().copied().collect::<Vec<_>>())?;
+        assert!(signed_area(&o) > 0.0);
+        Ok(())
+    }
+
+    #[test]
+    fn rejects_bad_contours() {
+        assert!(matches!(
+            validate(&square(1), "c"),
+            Err(ContourError::TooFewPoints { .. })
+        ));
+        let mut sq = square(3);
+        sq[4][1] = f64::NAN;
+        assert!(matches!(
+            validate(&sq, "c"),
+            Err(ContourError::NonFinite { index: 4, .. })
+        ));
+        let line: Vec<Point2> = (0..10).map(|i| [i as f64, 2.0 * i as f64]).collect();
+        assert!(matches!(
+            validate(&line, "c"),
+            Err(ContourError::Degenerate { .. })
+        ));
+        let same = vec![[1.0, 1.0]; 10];
+        assert!(validate(&same, "c").is_err());
+        assert!(resample(&same, 10).is_err());
+        assert!(resample(&square(3), 3).is_err());
+    }
+
+    #[test]
+    fn resample_square_corners() -> Result<(), ContourError> {
+        let r = resample(&square(2), 8)?;
+        let expect = [
+            [0.0, 0.0],
+            [0.5, 0.0],
+            [1.0, 0.0],
+            [1.0, 0.5],
+            [1.0, 1.0],
+            [0.5, 1.0],
+            [0.0, 1.0],
+            [0.0, 0.5],
+        ];
+        for (a, b) in r.iter().zip(expect.iter()) {
+            assert!((a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12);
+        }
+        Ok(())
+    }
+
+    proptest! {
+        /// Resampling is idempotent on polylines that are already uniform in arc length:
+        /// an equilateral polygon P (unit steps in sorted directions and their opposites,
+        /// which always closes) resampled to k·m points keeps every vertex, and resampling
+        /// that back to m points returns P.
+        #[test]
+        fn resampling_is_idempotent(
+            mut angles in proptest::collection::vec(0.0f64..std::f64::consts::PI, 4..12),
+            k in 1usize..6,
+            scale in 0.01f64..100.0,
+        ) {
+            angles.sort_by(|a, b| a.total_cmp(b));
+            angles.dedup_by(|a, b| (*a - *b).abs() < 1e-3);
+            prop_assume!(angles.len() >= 4);
+            let mut dirs: Vec<f64> = angles.clone();
+            dirs.extend(angles.iter().map(|a| a + std::f64::consts::PI));
+            let mut poly = Vec::with_capacity(dirs.len());
+            let mut p = [0.3, -0.2];
+            for d in &dirs {
+                poly.push(p);
+                p = [p[0] + scale * d.cos(), p[1] + scale * d.sin()];
+            }
+            let m = poly.len();
+            let fine = resample(&poly, k * m).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            for i in 0..m {
+                let (a, b) = (poly[i], fine[k * i]);
+                prop_assert!((a[0] - b[0]).hypot(a[1] - b[1]) <= 1e-9 * scale);
+            }
+            let back = resample(&fine, m).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            for (a, b) in poly.iter().zip(&back) {
+                prop_assert!((a[0] - b[0]).hypot(a[1] - b[1]) <= 1e-9 * scale);
+            }
+            let again = resample(&back, m).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            for (a, b) in back.iter().zip(&again) {
+                prop_assert!((a[0] - b[0]).hypot(a[1] - b[1]) <= 1e-12 * scale);
+            }
+        }
+    }
+}

@@ -1,0 +1,152 @@
+//! Classic point IBVS: `e = s − s*`, `v = −λ·L̂⁺·e`.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::{check_gain, check_twist, masked_lstsq, masked_pinv, InteractionMode, LawError};
+use crate::contour::{check_points, check_same_length};
+use crate::interaction::{check_rcond, fill_interaction, Depths, DofMask};
+use crate::{Point2, Twist};
+
+/// Point IBVS with a chosen interaction matrix and DOF mask.
+///
+/// `s` and `s*` are stacked interleaved (`x₀, y₀, x₁, y₁, …`); `L̂` is
+/// `L(s*, Z*)` (`desired`, pseudo-inverse computed once), `L(s, Z)` (`current`)
+/// or their mean. The pseudo-inverse is by SVD with singular values below
+/// `rcond·σ_max` zeroed (per-step solves use the 6×6 normal equations with an
+/// SVD fallback). Inactive DOF get zero velocity.
+#[derive(Debug, Clone)]
+pub struct Ibvs {
+    desired: Vec<Point2>,
+    desired_depth: Depths,
+    gain: f64,
+    mode: InteractionMode,
+    dof: DofMask,
+    rcond: f64,
+    pinv_desired: Option<DMatrix<f64>>,
+    l_desired: DMatrix<f64>,
+    l_work: DMatrix<f64>,
+    error: DVector<f64>,
+    rhs: DVector<f64>,
+}
+
+impl Ibvs {
+    /// A law servoing to `desired` (`N ≥ 8` finite points) at depths `depth` (metres).
+    pub fn new(
+        desired: &[Point2],
+        depth: Depths,
+        gain: f64,
+        mode: InteractionMode,
+        dof: DofMask,
+        rcond: f64,
+    ) -> Result<Self, LawError> {
+        check_points(desired, "desired")?;
+        depth.check(desired.len())?;
+        check_gain("gain", gain)?;
+        check_rcond(rcond)?;
+        let n = desired.len();
+        let mut l_desired = DMatrix::zeros(2 * n, 6);
+        fill_interaction(desired, &depth, &mut l_desired);
+        let pinv_desired = match mode {
+            InteractionMode::Desired => Some(masked_pinv(&l_desired, &dof, rcond)?),
+            _ => None,
+        };
+        Ok(Self {
+            desired: desired.to_vec(),
+            desired_depth: depth,
+            gain,
+            mode,
+            dof,
+            rcond,
+            pinv_desired,
+            l_work: DMatrix::zeros(2 * n, 6),
+            l_desired,
+            error: DVector::zeros(2 * n),
+            rhs: DVector::zeros(2 * n),
+        })
+    }
+
+    /// Number of points `N`.
+    pub fn len(&self) -> usize {
+        self.desired.len()
+    }
+
+    /// Always false (a law has at least 8 points).
+    pub fn is_empty(&self) -> bool {
+        self.desired.is_empty()
+    }
+
+    /// The gain λ (1/s).
+    pub fn gain(&self) -> f64 {
+        self.gain
+    }
+
+    /// Sets the gain λ (positive, finite).
+    pub fn set_gain(&mut self, gain: f64) -> Result<(), LawError> {
+        self.gain = check_gain("gain", gain)?;
+        Ok(())
+    }
+
+    /// The desired points.
+    pub fn desired(&self) -> &[Point2] {
+        &self.desired
+    }
+
+    /// The DOF mask.
+    pub fn dof(&self) -> DofMask {
+        self.dof
+    }
+
+    /// The last error `e = s − s*` (`2N`, interleaved).
+    pub fn error(&self) -> &DVector<f64> {
+        &self.error
+    }
+
+    /// RMS point error of the last call: `sqrt(‖e‖²/N)` (normalized units).
+    pub fn error_rms(&self) -> f64 {
+        (self.error.norm_squared() / self.len().max(1) as f64).sqrt()
+    }
+
+    /// The velocity screw for the `current` points (same order as `desired`).
+    ///
+    /// `current_depth` is the depth of the current points, used by the
+    /// `current` and `mean` interaction (default: the desired depths).
+    pub fn velocity(
+        &mut self,
+        current: &[Point2],
+        current_depth: Option<&Depths>,
+    ) -> Result<Twist, LawError> {
+        check_same_length(current, "current", &self.desired, "desired")?;
+        check_points(current, "current")?;
+        if let Some(z) = current_depth {
+            z.check(current.len())?;
+        }
+        for (i, (c, d)) in current.iter().zip(&self.desired).enumerate() {
+            self.error[2 * i] = c[0] - d[0];
+            self.error[2 * i + 1] = c[1] - d[1];
+        }
+        let lambda = self.gain;
+        let v = match self.mode {
+            InteractionMode::Desired => {
+                let p = self
+                    .pinv_desired
+                    .as_ref()
+                    .ok_or(LawError::NonFinite("missing pseudo-inverse"))?;
+                super::apply_pinv(p, &self.error, -lambda)
+            }
+            InteractionMode::Current | InteractionMode::Mean => {
+                let depth = current_depth.unwrap_or(&self.desired_depth);
+                fill_interaction(current, depth, &mut self.l_work);
+                if self.mode == InteractionMode::Mean {
+                    self.l_work += &self.l_desired;
+                    self.l_work *= 0.5;
+                }
+                self.rhs.copy_from(&self.error);
+                self.rhs *= -lambda;
+                let x = masked_lstsq(&self.l_work, &self.rhs, &self.dof, self.rcond)?;
+                [x[0], x[1], x[2], x[3], x[4], x[5]]
+            }
+        };
+        check_twist(&v, "IBVS")?;
+        Ok(v)
+    }
+}

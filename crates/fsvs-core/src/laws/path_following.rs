@@ -1,0 +1,382 @@
+//! Path following with weighted Fourier errors (paper §3.3, eqs. 27–33, Algorithm 3).
+//!
+//! The weighted Fourier law (eq. 29) with one real weight per real
+//! coefficient of the Fourier error (`2N` weights `w`) is linear in `w`:
+//!
+//! `v(w) = −λ·J_F⁺·diag(e_F)·w = M·w`, `M` of shape `6 × 2N`.
+//!
+//! Each step points a desired twist at the current waypoint (camera pose in
+//! the desired frame `dMc = (R, t_C)`, waypoint `(R_W, t_W)`):
+//! `v_des = λ·(Rᵀ(t_W − t_C), θu(RᵀR_W))`, and picks
+//! `w = argmin ‖M·w − v_des‖² + ρ‖w − 1‖²`, in closed form
+//! `w = 1 + Mᵀ(MMᵀ + ρI)⁻¹(v_des − M·1)` (a 6×6 solve), `ρ = ρ_rel·tr(MMᵀ)/6`.
+//! `w = 1` is plain Fourier IBVS; `ρ → 0` is the paper's eq. 33. Optional
+//! bounds `lo ≤ w ≤ hi` are enforced by an active-set loop (variables that
+//! leave the box are clamped and the rest re-solved). The waypoint advances
+//! when the camera is within the position and angle tolerances.
+
+use nalgebra::{DMatrix, Matrix4, Matrix6, Vector6};
+use thiserror::Error;
+
+use super::{FourierIbvs, InteractionMode, LawError};
+use crate::geometry::{check_pose, so3_log, split, GeometryError};
+use crate::interaction::{Depths, DofMask};
+use crate::{Point2, Twist};
+
+/// Errors of path following.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum PathError {
+    /// A law error (contour, depth, gain).
+    #[error(transparent)]
+    Law(#[from] LawError),
+    /// A waypoint or the current pose is not a rigid transform.
+    #[error(transparent)]
+    Geometry(#[from] GeometryError),
+    /// An invalid tolerance or regularization.
+    #[error("{name} must be {expected}, got {value}")]
+    BadSetting {
+        /// Parameter.
+        name: &'static str,
+        /// What it must be.
+        expected: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// Invalid weight bounds.
+    #[error("weight_bounds must be finite with lo <= 1 <= hi, got ({lo}, {hi})")]
+    BadBounds {
+        /// Lower bound.
+        lo: f64,
+        /// Upper bound.
+        hi: f64,
+    },
+}
+
+/// Settings of [`PathFollowingServo`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathOptions {
+    /// Gain λ (1/s), shared by the law and the desired twist.
+    pub gain: f64,
+    /// Advance when the camera centre is within this distance of the waypoint (m).
+    pub reach_tolerance_m: f64,
+    /// ... and its orientation within this angle (radians).
+    pub reach_tolerance_rad: f64,
+    /// ρ relative to `tr(MMᵀ)/6`.
+    pub regularization: f64,
+    /// Optional bounds on every weight.
+    pub weight_bounds: Option<(f64, f64)>,
+    /// Relative singular-value threshold of `J_F⁺`.
+    pub rcond: f64,
+}
+
+impl Default for PathOptions {
+    fn default() -> Self {
+        Self {
+            gain: 0.5,
+            reach_tolerance_m: 0.005,
+            reach_tolerance_rad: 1f64.to_radians(),
+            regularization: 1e-3,
+            weight_bounds: None,
+            rcond: 1e-6,
+        }
+    }
+}
+
+/// The path-following servo (Algorithm 3).
+#[derive(Debug, Clone)]
+pub struct PathFollowingServo {
+    law: FourierIbvs,
+    waypoints: Vec<Matrix4<f64>>,
+    index: usize,
+    opts: PathOptions,
+    m: DMatrix<f64>,
+    weights: Vec<f64>,
+    free: Vec<bool>,
+    v_des: Twist,
+    cosine: f64,
+    bound_active: bool,
+}
+
+impl PathFollowingServo {
+    /// A servo to `desired` through `waypoints` (`dMw` poses; the goal, the
+    /// identity, is appended).
+    pub fn new(
+        desired: &[Point2],
+        depth: Depths,
+        waypoints: &[Matrix4<f64>],
+        opts: PathOptions,
+    ) -> Result<Self, PathError> {
+        for (name, v, pos) in [
+            ("reach_tolerance_m", opts.reach_tolerance_m, true),
+            ("reach_tolerance_deg", opts.reach_tolerance_rad, true),
+            ("regularization", opts.regularization, false),
+        ] {
+            let ok = v.is_finite() && if pos { v > 0.0 } else { v >= 0.0 };
+            if !ok {
+                return Err(PathError::BadSetting {
+                    name,
+                    expected: if pos {
+                        "a positive finite number"
+                    } else {
+                        "a non-negative finite number"
+                    },
+                    value: v,
+                });
+            }
+        }
+        if let Some((lo, hi)) = opts.weight_bounds {
+            if !(lo.is_finite() && hi.is_finite() && lo <= 1.0 && hi >= 1.0) {
+                return Err(PathError::BadBounds { lo, hi });
+            }
+        }
+        for w in waypoints {
+            check_pose(w, "waypoints")?;
+        }
+        let law = FourierIbvs::new(
+            desired,
+            depth,
+            opts.gain,
+            None,
+            None,
+            InteractionMode::Desired,
+            DofMask::all(),
+            opts.rcond,
+        )?;
+        let n2 = 2 * law.len();
+        let mut wps = waypoints.to_vec();
+        wps.push(Matrix4::identity());
+        Ok(Self {
+            law,
+            waypoints: wps,
+            index: 0,
+            opts,
+            m: DMatrix::zeros(6, n2),
+            weights: vec![1.0; n2],
+            free: vec![true; n2],
+            v_des: [0.0; 6],
+            cosine: 1.0,
+            bound_active: false,
+        })
+    }
+
+    /// Index of the current target (0-based; `total()` means the goal).
+    pub fn waypoint_index(&self) -> usize {
+        self.index
+    }
+
+    /// Number of user waypoints reached so far.
+    pub fn reached(&self) -> usize {
+        self.index.min(self.total())
+    }
+
+    /// Number of user waypoints (the goal excluded).
+    pub fn total(&self) -> usize {
+        self.waypoints.len() - 1
+    }
+
+    /// The weights of the last call (`2N`, interleaved Re/Im per frequency).
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// The `6 × 2N` matrix `M` of the last call (`v = M·w`).
+    pub fn weight_matrix(&self) -> &DMatrix<f64> {
+        &self.m
+    }
+
+    /// Cosine between the achieved and the desired twist of the last call.
+    pub fn cosine(&self) -> f64 {
+        self.cosine
+    }
+
+    /// The desired twist of the last call.
+    pub fn desired_velocity(&self) -> Twist {
+        self.v_des
+    }
+
+    /// Whether a weight bound was active in the last call.
+    pub fn bound_active(&self) -> bool {
+        self.bound_active
+    }
+
+    /// RMS point error of the last call.
+    pub fn error_rms(&self) -> f64 {
+        self.law.error_rms()
+    }
+
+    /// The gain λ.
+    pub fn gain(&self) -> f64 {
+        self.opts.gain
+    }
+
+    /// Sets the gain λ.
+    pub fn set_gain(&mut self, g: f64) -> Result<(), PathError> {
+        self.law.set_gain(g)?;
+        self.opts.gain = g;
+        Ok(())
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.law.len()
+    }
+
+    /// Always false.
+    pub fn is_empty(&self) -> bool {
+        self.law.is_empty()
+    }
+
+    /// Fills `M` (6 × 2N) for `current`: column `j` is `−λ·P[:, j]·e_j`.
+    pub fn compute_weight_matrix(
+        &mut self,
+        current: &[Point2],
+    ) -> Result<&DMatrix<f64>, PathError> {
+        self.law.compute_error(current)?;
+        let p = self
+            .law
+            .pinv_desired()
+            .ok_or(LawError::NonFinite("missing pseudo-inverse"))?;
+        let e = self.law.error();
+        let g = self.opts.gain;
+        for j in 0..e.len() {
+            for i in 0..6 {
+                self.m[(i, j)] = -g * p[(i, j)] * e[j];
+            }
+        }
+        Ok(&self.m)
+    }
+
+    fn twist_to(&self, d_m_c: &Matrix4<f64>, target: &Matrix4<f64>) -> (Twist, f64, f64) {
+        let (r, t) = split(d_m_c);
+        let (rw, tw) = split(target);
+        let dt = tw - t;
+        let lin = r.transpose() * dt;
+        let ang = so3_log(&(r.transpose() * rw));
+        let g = self.opts.gain;
+        (
+            [
+                g * lin.x,
+                g * lin.y,
+                g * lin.z,
+                g * ang.x,
+                g * ang.y,
+                g * ang.z,
+            ],
+            dt.norm(),
+            ang.norm(),
+        )
+    }
+
+    /// The velocity screw for `current` (same order as `desired`) at the camera
+    /// pose `d_m_c` (camera in the desired frame, from the simulator or an estimator).
+    pub fn velocity(
+        &mut self,
+        current: &[Point2],
+        d_m_c: &Matrix4<f64>,
+    ) -> Result<Twist, PathError> {
+        check_pose(d_m_c, "cdMc")?;
+        self.compute_weight_matrix(current)?;
+        let last = self.waypoints.len() - 1;
+        while self.index < last {
+            let (_, dist, ang) = self.twist_to(d_m_c, &self.waypoints[self.index]);
+            if dist <= self.opts.reach_tolerance_m && ang <= self.opts.reach_tolerance_rad {
+                self.index += 1;
+            } else {
+                break;
+            }
+        }
+        let (v_des, _, _) = self.twist_to(d_m_c, &self.waypoints[self.index]);
+        self.v_des = v_des;
+        self.solve_weights()?;
+        let mut v = [0.0; 6];
+        for (j, &w) in self.weights.iter().enumerate() {
+            for (i, vi) in v.iter_mut().enumerate() {
+                *vi += self.m[(i, j)] * w;
+            }
+        }
+        super::check_twist(&v, "path following")?;
+        let vd = Vector6::from_column_slice(&self.v_des);
+        let va = Vector6::from_column_slice(&v);
+        let denom = vd.norm() * va.norm();
+        self.cosine = if denom > 0.0 {
+            vd.dot(&va) / denom
+        } else {
+            1.0
+        };
+        Ok(v)
+    }
+
+    /// `w = 1 + M_Fᵀ(M_F M_Fᵀ + ρI)⁻¹(v_des − M·w₀)` over the free weights, with clamping.
+    fn solve_weights(&mut self) -> Result<(), PathError> {
+        let n2 = self.weights.len();
+        self.weights.iter_mut().for_each(|w| *w = 1.0);
+        self.free.iter_mut().for_each(|f| *f = true);
+        self.bound_active = false;
+        let vd = Vector6::from_column_slice(&self.v_des);
+        for _ in 0..50 {
+            // G = M_F M_Fᵀ, r = v_des − M·w (with w = 1 on free, clamped on fixed)
+            let mut g = Matrix6::<f64>::zeros();
+            let mut mw = Vector6::<f64>::zeros();
+            for j in 0..n2 {
+                let col = self.m.column(j);
+                let cj = Vector6::new(col[0], col[1], col[2], col[3], col[4], col[5]);
+                let wj = if self.free[j] { 1.0 } else { self.weights[j] };
+                mw += cj * wj;
+                if self.free[j] {
+                    g += cj * cj.transpose();
+                }
+            }
+            let tr = g.trace();
+            if !(tr > 1e-300) || !tr.is_finite() {
+                // e_F = 0 (at the goal): no direction to weight; keep w.
+                for j in 0..n2 {
+                    if self.free[j] {
+                        self.weights[j] = 1.0;
+                    }
+                }
+                return Ok(());
+            }
+            let rho = self.opts.regularization * tr / 6.0;
+            let mut a = g;
+            for i in 0..6 {
+                a[(i, i)] += rho.max(1e-15 * tr);
+            }
+            let y = match a.cholesky() {
+                Some(ch) => ch.solve(&(vd - mw)),
+                None => {
+                    let svd = a.svd(true, true);
+                    svd.solve(&(vd - mw), 1e-15 * tr)
+                        .map_err(|_| LawError::NonFinite("weight solve"))?
+                }
+            };
+            let mut violated = false;
+            for j in 0..n2 {
+                if !self.free[j] {
+                    continue;
+                }
+                let col = self.m.column(j);
+                let mut d = 0.0;
+                for i in 0..6 {
+                    d += col[i] * y[i];
+                }
+                let w = 1.0 + d;
+                self.weights[j] = w;
+                if let Some((lo, hi)) = self.opts.weight_bounds {
+                    if w < lo || w > hi {
+                        self.weights[j] = w.clamp(lo, hi);
+                        self.free[j] = false;
+                        violated = true;
+                        self.bound_active = true;
+                    }
+                }
+            }
+            if !violated {
+                break;
+            }
+        }
+        if self.weights.iter().any(|w| !w.is_finite()) {
+            return Err(PathError::Law(LawError::NonFinite("weights")));
+        }
+        Ok(())
+    }
+}

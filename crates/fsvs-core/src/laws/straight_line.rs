@@ -1,0 +1,325 @@
+//! Straight Cartesian paths by decoupling rotation and translation
+//! (paper §3.2, Algorithm 2; 5-DOF as in the paper and a 6-DOF generalisation).
+//!
+//! Each call estimates `R̂ = dRc` from the contours, then
+//!
+//! * rotation: `ω = −λ_ω·θu(R̂)` (masked);
+//! * translation:
+//!   - `fourier` estimator: the current contour is de-rotated,
+//!     `x_v = π(R̂·[x; 1])` (the view of a virtual camera at the current
+//!     centre with the desired orientation), and IBVS with the translational
+//!     columns `L_t` of `L(s*, Z*)` runs on it, expressed in the real camera
+//!     frame: `v = argmin ‖L_t·R̂·v + λ_t·(x_v − s*)‖` over the active
+//!     translations (`v = −λ_t·R̂ᵀ·L_t⁺·e_v` with all three);
+//!   - `homography` estimator: the homography between the aligned contours is
+//!     decomposed with the desired plane (fitted to the desired points and
+//!     depths) into `cRd`, `ctd`; the camera centre `c_d = −R̂·ctd` (desired
+//!     frame) is driven along the straight line: `v = −λ_t·R̂ᵀ·c_d`.
+//!
+//! For a fronto-parallel desired view the de-rotated error is exactly
+//! `L_t·t·Z*/(Z* − t_z)`, so the camera centre moves on the straight segment.
+
+use std::str::FromStr;
+
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+
+use super::{check_gain, check_twist, masked_lstsq, LawError};
+use crate::contour::{check_points, check_same_length, validate};
+use crate::geometry::{decompose_homography, estimate_homography, so3_log, warp_rotation_into};
+use crate::interaction::{point_rows, Depths, DofMask};
+use crate::rotation::{Axes, RotationEstimator, RotationModel, RotationOptions};
+use crate::shift::{ShiftEstimator, ShiftMethod};
+use crate::{Point2, Twist};
+
+/// How the straight-line servo estimates the rotation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RotationSource {
+    /// Fourier–Taylor least squares on the active rotation axes (the paper's method).
+    Fourier,
+    /// Plane homography decomposed with the known desired plane (global, 6-DOF).
+    Homography,
+}
+
+impl RotationSource {
+    /// `auto` picks `homography` when rx, ry and rz are all active, else `fourier`.
+    pub fn parse(s: &str, dof: &DofMask) -> Result<Self, LawError> {
+        match s {
+            "fourier" => Ok(RotationSource::Fourier),
+            "homography" => Ok(RotationSource::Homography),
+            "auto" => Ok(if (3..6).all(|i| dof.is_active(i)) {
+                RotationSource::Homography
+            } else {
+                RotationSource::Fourier
+            }),
+            other => Err(LawError::UnknownEstimator(other.to_string())),
+        }
+    }
+}
+
+impl FromStr for RotationSource {
+    type Err = LawError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        RotationSource::parse(s, &DofMask::all())
+    }
+}
+
+/// The decoupled straight-line servo.
+#[derive(Debug, Clone)]
+pub struct StraightLineServo {
+    n: usize,
+    desired: Vec<Point2>,
+    gain: f64,
+    rotation_gain: f64,
+    dof: DofMask,
+    source: RotationSource,
+    rot: RotationEstimator,
+    rot_opts: RotationOptions,
+    shift: Option<ShiftEstimator>,
+    l_t: DMatrix<f64>,
+    a_work: DMatrix<f64>,
+    rhs: DVector<f64>,
+    normal: Vector3<f64>,
+    distance: f64,
+    aligned: Vec<Point2>,
+    derotated: Vec<Point2>,
+    rotation: Matrix3<f64>,
+    last_shift: usize,
+    error_sq: f64,
+}
+
+impl StraightLineServo {
+    /// A servo to `desired` at depths `depth`.
+    ///
+    /// `gain` is the translation gain λ_t, `rotation_gain` λ_ω (default λ_t);
+    /// `shift_method` = Some(..) estimates the correspondence first (no given
+    /// correspondences); `frequencies` limits the Fourier–Taylor fit to the
+    /// lowest |k|.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        desired: &[Point2],
+        depth: Depths,
+        gain: f64,
+        rotation_gain: Option<f64>,
+        dof: DofMask,
+        source: RotationSource,
+        shift_method: Option<ShiftMethod>,
+        frequencies: Option<usize>,
+    ) -> Result<Self, LawError> {
+        validate(desired, "desired")?;
+        let n = desired.len();
+        depth.check(n)?;
+        check_gain("gain", gain)?;
+        let rotation_gain = check_gain("rotation_gain", rotation_gain.unwrap_or(gain))?;
+        let mut l_t = DMatrix::zeros(2 * n, 3);
+        let mut pts3 = Vec::with_capacity(n);
+        for (i, p) in desired.iter().enumerate() {
+            let z = depth.at(i);
+            let rows = point_rows(p[0], p[1], z);
+            for r in 0..2 {
+                for c in 0..3 {
+                    l_t[(2 * i + r, c)] = rows[r][c];
+                }
+            }
+            pts3.push(Vector3::new(p[0] * z, p[1] * z, z));
+        }
+        let (normal, distance) = fit_plane(&pts3)?;
+        let axes = Axes([dof.is_active(3), dof.is_active(4), dof.is_active(5)]);
+        let rot_opts = RotationOptions {
+            axes: if axes.count() == 0 {
+                Axes([false, false, true])
+            } else {
+                axes
+            },
+            model: RotationModel::Scale,
+            frequencies,
+            max_iterations: 30,
+            tolerance: 1e-9,
+            initial: None,
+        };
+        let shift = match shift_method {
+            Some(m) => Some(ShiftEstimator::new(desired, m)?),
+            None => None,
+        };
+        Ok(Self {
+            n,
+            desired: desired.to_vec(),
+            gain,
+            rotation_gain,
+            dof,
+            source,
+            rot: RotationEstimator::new(desired)?,
+            rot_opts,
+            shift,
+            l_t,
+            a_work: DMatrix::zeros(2 * n, 6),
+            rhs: DVector::zeros(2 * n),
+            normal,
+            distance,
+            aligned: vec![[0.0; 2]; n],
+            derotated: vec![[0.0; 2]; n],
+            rotation: Matrix3::identity(),
+            last_shift: 0,
+            error_sq: 0.0,
+        })
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Always false.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Translation gain λ_t.
+    pub fn gain(&self) -> f64 {
+        self.gain
+    }
+
+    /// Sets λ_t.
+    pub fn set_gain(&mut self, g: f64) -> Result<(), LawError> {
+        self.gain = check_gain("gain", g)?;
+        Ok(())
+    }
+
+    /// Rotation gain λ_ω.
+    pub fn rotation_gain(&self) -> f64 {
+        self.rotation_gain
+    }
+
+    /// Sets λ_ω.
+    pub fn set_rotation_gain(&mut self, g: f64) -> Result<(), LawError> {
+        self.rotation_gain = check_gain("rotation_gain", g)?;
+        Ok(())
+    }
+
+    /// The rotation source in use.
+    pub fn source(&self) -> RotationSource {
+        self.source
+    }
+
+    /// The last rotation estimate `R̂ = dRc`.
+    pub fn rotation(&self) -> &Matrix3<f64> {
+        &self.rotation
+    }
+
+    /// The last estimated shift (0 when correspondences are given).
+    pub fn shift(&self) -> usize {
+        self.last_shift
+    }
+
+    /// RMS point error of the last call against the desired contour (aligned).
+    pub fn error_rms(&self) -> f64 {
+        (self.error_sq / self.n as f64).sqrt()
+    }
+
+    /// The velocity screw for `current`.
+    pub fn velocity(&mut self, current: &[Point2]) -> Result<Twist, LawError> {
+        check_same_length(current, "current", &self.desired, "desired")?;
+        check_points(current, "current")?;
+        let n = self.n;
+        match self.shift.as_mut() {
+            Some(est) => {
+                let s = est.estimate(current)?.shift;
+                self.last_shift = s;
+                for m in 0..n {
+                    self.aligned[m] = current[(m + s) % n];
+                }
+            }
+            None => self.aligned.copy_from_slice(current),
+        }
+        self.error_sq = self
+            .aligned
+            .iter()
+            .zip(&self.desired)
+            .map(|(a, d)| (a[0] - d[0]).powi(2) + (a[1] - d[1]).powi(2))
+            .sum();
+        let mut v = [0.0; 6];
+        match self.source {
+            RotationSource::Fourier => {
+                let est = self.rot.estimate(&self.aligned, &self.rot_opts)?;
+                self.rotation = est.matrix;
+                warp_rotation_into(&self.aligned, &self.rotation, &mut self.derotated)?;
+                // A = L_t·R̂ (2N×3), padded to 6 columns with the rotation columns masked out.
+                let r = self.rotation;
+                for row in 0..2 * n {
+                    for c in 0..3 {
+                        let mut s = 0.0;
+                        for k in 0..3 {
+                            s += self.l_t[(row, k)] * r[(k, c)];
+                        }
+                        self.a_work[(row, c)] = s;
+                    }
+                    for c in 3..6 {
+                        self.a_work[(row, c)] = 0.0;
+                    }
+                }
+                for (i, (p, d)) in self.derotated.iter().zip(&self.desired).enumerate() {
+                    self.rhs[2 * i] = -self.gain * (p[0] - d[0]);
+                    self.rhs[2 * i + 1] = -self.gain * (p[1] - d[1]);
+                }
+                let tmask = DofMask([
+                    self.dof.is_active(0),
+                    self.dof.is_active(1),
+                    self.dof.is_active(2),
+                    false,
+                    false,
+                    false,
+                ]);
+                if tmask.count() > 0 {
+                    let x = masked_lstsq(&self.a_work, &self.rhs, &tmask, 1e-9)?;
+                    v[..3].copy_from_slice(&[x[0], x[1], x[2]]);
+                }
+            }
+            RotationSource::Homography => {
+                let h = estimate_homography(&self.aligned, &self.desired)?;
+                let (c_r_d, c_t_d) = decompose_homography(&h, &self.normal, self.distance)?;
+                self.rotation = c_r_d.transpose();
+                // camera centre in the desired frame, then the velocity in the camera frame
+                let centre = -(self.rotation * c_t_d);
+                let vc = -(self.rotation.transpose() * centre) * self.gain;
+                for i in 0..3 {
+                    v[i] = if self.dof.is_active(i) { vc[i] } else { 0.0 };
+                }
+            }
+        }
+        let theta = so3_log(&self.rotation);
+        for i in 0..3 {
+            v[3 + i] = if self.dof.is_active(3 + i) {
+                -self.rotation_gain * theta[i]
+            } else {
+                0.0
+            };
+        }
+        check_twist(&v, "straight-line servo")?;
+        Ok(v)
+    }
+}
+
+/// Least-squares plane `nᵀP = d` through 3D points (unit `n` with `d > 0`).
+fn fit_plane(points: &[Vector3<f64>]) -> Result<(Vector3<f64>, f64), LawError> {
+    let c = points.iter().fold(Vector3::zeros(), |a, p| a + p) / points.len().max(1) as f64;
+    let mut cov = Matrix3::zeros();
+    for p in points {
+        let d = p - c;
+        cov += d * d.transpose();
+    }
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let i = eig.eigenvalues.imin();
+    let mut n: Vector3<f64> = eig.eigenvectors.column(i).into_owned();
+    let mut d = n.dot(&c);
+    if d < 0.0 {
+        n = -n;
+        d = -d;
+    }
+    if !(d > 0.0 && d.is_finite()) {
+        return Err(LawError::Geometry(
+            crate::geometry::GeometryError::Homography(
+                "the desired points and depths do not define a plane in front of the camera".into(),
+            ),
+        ));
+    }
+    Ok((n, d))
+}

@@ -1,0 +1,36 @@
+//! # fsvs-core
+//!
+//! Frequency-domain visual servoing on planar contours: the pure Rust core of
+//! `fsvs` (no Python). It holds the real-time pieces:
+//!
+//! * [`camera`]: pinhole intrinsics, pixel ↔ normalized coordinates;
+//! * [`contour`]: validation, orientation, area, centroid, arc-length resampling;
+//! * [`descriptors`]: Fourier descriptors `Z_k = Σ z_n e^{-2πikn/N}` with cached FFT plans;
+//! * [`shift`]: the cyclic-shift search (`similarity`, `phase`, `affine`) in O(N log N);
+//! * [`geometry`]: SE(3)/SO(3) exponential and logarithm, projection, homographies;
+//! * [`interaction`]: the point interaction matrix, pseudo-inverses, DOF masks;
+//! * [`rotation`]: the Fourier–Taylor rotation estimate (paper §3.2, Algorithm 2);
+//! * [`laws`]: the control laws (IBVS, Fourier IBVS, correspondence-free IBVS,
+//!   straight-line servo, path following).
+//!
+//! Conventions (fixed by the project's design notes): camera frame x right,
+//! y down, z forward; normalized coordinates `x = X/Z`, `y = Y/Z`; velocity
+//! screws `(vx, vy, vz, ωx, ωy, ωz)` of the camera in the camera frame (m/s,
+//! rad/s); contours are slices of `[x, y]` points.
+#![deny(missing_docs)]
+
+pub mod camera;
+pub mod contour;
+pub mod descriptors;
+pub mod geometry;
+pub mod interaction;
+pub mod laws;
+mod linalg;
+pub mod rotation;
+pub mod shift;
+
+/// A 2D point `[x, y]` (normalized image coordinates unless stated otherwise).
+pub type Point2 = [f64; 2];
+
+/// A camera velocity screw `(vx, vy, vz, ωx, ωy, ωz)` in the camera frame, m/s and rad/s.
+pub type Twist = [f64; 6];

@@ -1,0 +1,83 @@
+//! Bindings: pinhole camera intrinsics.
+
+use fsvs_core::camera::CameraIntrinsics as Core;
+use numpy::PyArray2;
+use pyo3::prelude::*;
+
+use crate::convert::{points, points_to_py};
+use crate::errors::MapPyErr;
+
+/// Pinhole intrinsics (pixels): ``u = fx*x + cx``, ``v = fy*y + cy``.
+///
+/// ``fx, fy`` focal lengths (> 0), ``cx, cy`` principal point, all in pixels;
+/// ``(x, y)`` normalized coordinates in the camera frame (x right, y down).
+#[pyclass(
+    module = "fsvs",
+    name = "CameraIntrinsics",
+    frozen,
+    skip_from_py_object
+)]
+#[derive(Clone)]
+pub struct CameraIntrinsics {
+    pub(crate) inner: Core,
+}
+
+#[pymethods]
+impl CameraIntrinsics {
+    #[new]
+    fn new(fx: f64, fy: f64, cx: f64, cy: f64) -> PyResult<Self> {
+        Ok(Self {
+            inner: Core::new(fx, fy, cx, cy).py_err()?,
+        })
+    }
+
+    /// Horizontal focal length, pixels.
+    #[getter]
+    fn fx(&self) -> f64 {
+        self.inner.fx
+    }
+    /// Vertical focal length, pixels.
+    #[getter]
+    fn fy(&self) -> f64 {
+        self.inner.fy
+    }
+    /// Principal point u, pixels.
+    #[getter]
+    fn cx(&self) -> f64 {
+        self.inner.cx
+    }
+    /// Principal point v, pixels.
+    #[getter]
+    fn cy(&self) -> f64 {
+        self.inner.cy
+    }
+
+    /// Pixels ``(N, 2)`` -> normalized ``(N, 2)``: ``x = (u - cx)/fx``, ``y = (v - cy)/fy``.
+    fn pixels_to_normalized<'py>(
+        &self,
+        py: Python<'py>,
+        pixels: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let p = points(pixels, "pixels")?;
+        let out = self.inner.pixels_to_normalized(&p).py_err()?;
+        points_to_py(py, &out)
+    }
+
+    /// Normalized ``(N, 2)`` -> pixels ``(N, 2)``: ``u = fx*x + cx``, ``v = fy*y + cy``.
+    fn normalized_to_pixels<'py>(
+        &self,
+        py: Python<'py>,
+        points_: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let p = points(points_, "points")?;
+        let out = self.inner.normalized_to_pixels(&p).py_err()?;
+        points_to_py(py, &out)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "CameraIntrinsics(fx={}, fy={}, cx={}, cy={})",
+            self.inner.fx, self.inner.fy, self.inner.cx, self.inner.cy
+        )
+    }
+}

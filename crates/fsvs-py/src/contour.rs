@@ -1,0 +1,104 @@
+//! Bindings: contours and Fourier descriptors.
+
+use fsvs_core::{contour, descriptors};
+use num_complex::Complex64;
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1};
+use pyo3::prelude::*;
+
+use crate::convert::{points, points_to_py, vec_to_py};
+use crate::errors::{ContourError, MapPyErr};
+
+/// Fourier descriptors ``Z_k = sum_n (x_n + i y_n) exp(-2 pi i k n / N)``.
+///
+/// ``points``: ``(N, 2)`` (N >= 8, finite). Returns ``(N,)`` complex128, equal to
+/// ``numpy.fft.fft(x + 1j*y)``; index k is the signed frequency k for k <= N/2, k - N above.
+#[pyfunction]
+pub fn fourier_descriptors<'py>(
+    py: Python<'py>,
+    points_: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
+    let p = points(points_, "points")?;
+    let d = py
+        .detach(|| descriptors::fourier_descriptors(&p))
+        .py_err()?;
+    Ok(PyArray1::from_vec(py, d))
+}
+
+/// The contour ``(N, 2)`` from its descriptors ``(N,)`` (inverse DFT with the 1/N factor).
+#[pyfunction]
+pub fn inverse_fourier_descriptors<'py>(
+    py: Python<'py>,
+    descriptors_: PyArrayLike1<'py, Complex64, AllowTypeChange>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let d: Vec<Complex64> = descriptors_.as_array().iter().copied().collect();
+    let p = py
+        .detach(|| descriptors::inverse_fourier_descriptors(&d))
+        .py_err()?;
+    points_to_py(py, &p)
+}
+
+/// ``n`` points uniformly spaced in arc length along the closed polyline ``points``
+/// (``(M, 2)``, M >= 8), starting at ``points[0]``. Returns ``(n, 2)``; n >= 8.
+#[pyfunction]
+pub fn resample_contour<'py>(
+    py: Python<'py>,
+    points_: &Bound<'py, PyAny>,
+    n: i64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    if n < contour::MIN_POINTS as i64 {
+        return Err(ContourError::new_err(format!(
+            "n must be at least {} points, got {n}",
+            contour::MIN_POINTS
+        )));
+    }
+    let p = points(points_, "points")?;
+    let out = py.detach(|| contour::resample(&p, n as usize)).py_err()?;
+    points_to_py(py, &out)
+}
+
+/// Signed shoelace area ``A = 1/2 sum (x_n y_{n+1} - x_{n+1} y_n)`` (units of the
+/// coordinates squared); positive is the canonical orientation. Validates the contour.
+#[pyfunction]
+pub fn contour_area(points_: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let p = points(points_, "points")?;
+    contour::validate(&p, "points").py_err()
+}
+
+/// Area centroid ``(2,)`` of the closed polygon ``(N, 2)``.
+#[pyfunction]
+pub fn contour_centroid<'py>(
+    py: Python<'py>,
+    points_: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let p = points(points_, "points")?;
+    let c = contour::centroid(&p).py_err()?;
+    Ok(vec_to_py(py, &c))
+}
+
+/// The contour in canonical orientation (positive shoelace area); a negative one is
+/// reversed keeping its first point: ``[p0, p_{N-1}, ..., p1]``.
+#[pyfunction]
+pub fn orient_contour<'py>(
+    py: Python<'py>,
+    points_: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let p = points(points_, "points")?;
+    let out = contour::orient(&p).py_err()?;
+    points_to_py(py, &out)
+}
+
+/// The contour moved along itself by ``delta`` samples by exact band-limited
+/// interpolation (its DFT times ``exp(2 pi i k delta / N)``): ``out[m] = z(m + delta)``.
+/// ``delta = 1`` equals ``numpy.roll(points, -1, axis=0)``.
+#[pyfunction]
+pub fn fractional_shift<'py>(
+    py: Python<'py>,
+    points_: &Bound<'py, PyAny>,
+    delta: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let p = points(points_, "points")?;
+    let out = py
+        .detach(|| descriptors::fractional_shift(&p, delta))
+        .py_err()?;
+    points_to_py(py, &out)
+}

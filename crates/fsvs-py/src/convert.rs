@@ -1,0 +1,207 @@
+//! Conversions between Python objects and core types, with shape checks.
+//!
+//! Inputs are anything `numpy.asarray` understands, cast to float64. Points
+//! are `(N, 2)` (or `(N, 1, 2)` as OpenCV returns); depths a scalar or `(N,)`;
+//! rotations `(3, 3)`; poses `(4, 4)`.
+
+use fsvs_core::interaction::{Depths, DofMask};
+use fsvs_core::Point2;
+use nalgebra::{Matrix3, Matrix4};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyFloat;
+
+use crate::errors::{ContourError, GeometryError, InteractionError, LawError, MapPyErr};
+
+type Maker = fn(String) -> PyErr;
+
+fn contour_err(msg: String) -> PyErr {
+    ContourError::new_err(msg)
+}
+fn geometry_err(msg: String) -> PyErr {
+    GeometryError::new_err(msg)
+}
+fn interaction_err(msg: String) -> PyErr {
+    InteractionError::new_err(msg)
+}
+fn law_err(msg: String) -> PyErr {
+    LawError::new_err(msg)
+}
+
+/// A float64 array view of `obj` with its shape and data (row-major copy).
+fn as_f64(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    expected: &str,
+    err: Maker,
+) -> PyResult<(Vec<usize>, Vec<f64>)> {
+    let arr = obj
+        .extract::<PyArrayLikeDyn<'_, f64, AllowTypeChange>>()
+        .map_err(|e| {
+            err(format!(
+            "{name}: expected an array of numbers of shape {expected}, could not convert it ({e})"
+        ))
+        })?;
+    let shape = arr.shape().to_vec();
+    let data: Vec<f64> = arr.as_array().iter().copied().collect();
+    Ok((shape, data))
+}
+
+fn fmt_shape(shape: &[usize]) -> String {
+    let inner: Vec<String> = shape.iter().map(|s| s.to_string()).collect();
+    if inner.len() == 1 {
+        format!("({},)", inner[0])
+    } else {
+        format!("({})", inner.join(", "))
+    }
+}
+
+/// Points `(N, 2)` or `(N, 1, 2)` → `Vec<[x, y]>` (values unchecked: the core validates).
+pub fn points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Point2>> {
+    let (shape, data) = as_f64(obj, name, "(N, 2)", contour_err)?;
+    let ok = matches!(shape.as_slice(), [_, 2] | [_, 1, 2]);
+    if !ok {
+        return Err(ContourError::new_err(format!(
+            "{name}: expected shape (N, 2) or (N, 1, 2), got {}",
+            fmt_shape(&shape)
+        )));
+    }
+    Ok(data.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
+}
+
+/// 3D points `(N, 3)`, or planar `(N, 2)` (z = 0).
+pub fn points3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 3]>> {
+    let (shape, data) = as_f64(obj, name, "(N, 3)", geometry_err)?;
+    match shape.as_slice() {
+        [_, 3] => Ok(data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()),
+        [_, 2] => Ok(data.chunks_exact(2).map(|c| [c[0], c[1], 0.0]).collect()),
+        _ => Err(GeometryError::new_err(format!(
+            "{name}: expected shape (N, 3) (or (N, 2) for points on the plane z = 0), got {}",
+            fmt_shape(&shape)
+        ))),
+    }
+}
+
+/// A scalar or `(N,)` depth (metres; the core checks the values and the length).
+pub fn depths(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Depths> {
+    if obj.is_instance_of::<PyFloat>() || obj.extract::<i64>().is_ok() {
+        let z: f64 = obj.extract().map_err(|e| {
+            InteractionError::new_err(format!("{name}: expected a number of metres ({e})"))
+        })?;
+        return Ok(Depths::Uniform(z));
+    }
+    let (shape, data) = as_f64(obj, name, "() or (N,)", interaction_err)?;
+    match shape.as_slice() {
+        [] => Ok(Depths::Uniform(data.first().copied().unwrap_or(f64::NAN))),
+        [_] => Ok(Depths::PerPoint(data)),
+        _ => Err(InteractionError::new_err(format!(
+            "{name}: expected a scalar or shape (N,), got {}",
+            fmt_shape(&shape)
+        ))),
+    }
+}
+
+/// A real vector of exactly `n` values.
+pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
+    let (shape, data) = as_f64(obj, name, &format!("({N},)"), geometry_err)?;
+    if shape.as_slice() != [N] {
+        return Err(GeometryError::new_err(format!(
+            "{name}: expected shape ({N},), got {}",
+            fmt_shape(&shape)
+        )));
+    }
+    let mut out = [0.0; N];
+    out.copy_from_slice(&data);
+    Ok(out)
+}
+
+/// A real vector of any length (weights).
+pub fn weights(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    let (shape, data) = as_f64(obj, name, "(K,)", law_err)?;
+    if shape.len() != 1 {
+        return Err(LawError::new_err(format!(
+            "{name}: expected a 1-D array, got shape {}",
+            fmt_shape(&shape)
+        )));
+    }
+    Ok(data)
+}
+
+/// A `(3, 3)` matrix.
+pub fn matrix3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix3<f64>> {
+    let (shape, data) = as_f64(obj, name, "(3, 3)", geometry_err)?;
+    if shape.as_slice() != [3, 3] {
+        return Err(GeometryError::new_err(format!(
+            "{name}: expected shape (3, 3), got {}",
+            fmt_shape(&shape)
+        )));
+    }
+    Ok(Matrix3::from_row_slice(&data))
+}
+
+/// A `(4, 4)` matrix.
+pub fn matrix4(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix4<f64>> {
+    let (shape, data) = as_f64(obj, name, "(4, 4)", geometry_err)?;
+    if shape.as_slice() != [4, 4] {
+        return Err(GeometryError::new_err(format!(
+            "{name}: expected shape (4, 4), got {}",
+            fmt_shape(&shape)
+        )));
+    }
+    Ok(Matrix4::from_row_slice(&data))
+}
+
+/// A stack of poses `(M, 4, 4)` (or a single `(4, 4)`), for waypoints.
+pub fn poses(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Matrix4<f64>>> {
+    let (shape, data) = as_f64(obj, name, "(M, 4, 4)", geometry_err)?;
+    match shape.as_slice() {
+        [_, 4, 4] => Ok(data.chunks_exact(16).map(Matrix4::from_row_slice).collect()),
+        [4, 4] => Ok(vec![Matrix4::from_row_slice(&data)]),
+        [0] => Ok(Vec::new()),
+        _ => Err(GeometryError::new_err(format!(
+            "{name}: expected shape (M, 4, 4), got {}",
+            fmt_shape(&shape)
+        ))),
+    }
+}
+
+/// An optional DOF list such as `["tx", "ty", "tz", "rx", "rz"]` (None = all six).
+pub fn dof(names: Option<Vec<String>>) -> PyResult<DofMask> {
+    match names {
+        None => Ok(DofMask::all()),
+        Some(n) => DofMask::from_names(&n).py_err(),
+    }
+}
+
+/// `(N, 2)` float64 array from points.
+pub fn points_to_py<'py>(py: Python<'py>, pts: &[Point2]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let rows: Vec<Vec<f64>> = pts.iter().map(|p| p.to_vec()).collect();
+    if rows.is_empty() {
+        return Ok(PyArray2::zeros(py, [0, 2], false));
+    }
+    PyArray2::from_vec2(py, &rows).map_err(|e| ContourError::new_err(e.to_string()))
+}
+
+/// A row-major `(r, c)` float64 array from a column-major nalgebra matrix.
+pub fn matrix_to_py<'py, R, C, S>(
+    py: Python<'py>,
+    m: &nalgebra::Matrix<f64, R, C, S>,
+) -> PyResult<Bound<'py, PyArray2<f64>>>
+where
+    R: nalgebra::Dim,
+    C: nalgebra::Dim,
+    S: nalgebra::RawStorage<f64, R, C>,
+{
+    let rows: Vec<Vec<f64>> = (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect();
+    if rows.is_empty() || m.ncols() == 0 {
+        return Ok(PyArray2::zeros(py, [m.nrows(), m.ncols()], false));
+    }
+    PyArray2::from_vec2(py, &rows).map_err(|e| GeometryError::new_err(e.to_string()))
+}
+
+/// A 1-D float64 array.
+pub fn vec_to_py<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, v)
+}

@@ -1,0 +1,42 @@
+//! Bindings: the point interaction matrix and the pseudo-inverse.
+
+use fsvs_core::interaction as core;
+use nalgebra::DMatrix;
+use numpy::{AllowTypeChange, PyArray2, PyArrayLike2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+
+use crate::convert::{depths, matrix_to_py, points};
+use crate::errors::MapPyErr;
+
+/// The stacked point interaction matrix ``L`` ``(2N, 6)``, rows ``x0, y0, x1, y1, ...``:
+///
+/// ``[[-1/Z, 0, x/Z, x*y, -(1+x^2), y], [0, -1/Z, y/Z, 1+y^2, -x*y, -x]]``
+///
+/// ``points``: normalized ``(N, 2)``; ``depth``: metres, scalar or ``(N,)``, > 0.
+/// Columns follow the camera velocity screw ``(vx, vy, vz, wx, wy, wz)`` in the camera frame.
+#[pyfunction]
+pub fn interaction_matrix<'py>(
+    py: Python<'py>,
+    points_: &Bound<'py, PyAny>,
+    depth: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let p = points(points_, "points")?;
+    let z = depths(depth, "depth")?;
+    let l = py.detach(|| core::interaction_matrix(&p, &z)).py_err()?;
+    matrix_to_py(py, &l)
+}
+
+/// Moore-Penrose pseudo-inverse by SVD, singular values below ``rcond * s_max`` zeroed.
+#[pyfunction]
+#[pyo3(signature = (matrix, rcond = 1e-6))]
+pub fn pseudo_inverse<'py>(
+    py: Python<'py>,
+    matrix: PyArrayLike2<'py, f64, AllowTypeChange>,
+    rcond: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let shape = matrix.shape().to_vec();
+    let a = matrix.as_array();
+    let m = DMatrix::from_fn(shape[0], shape[1], |i, j| a[(i, j)]);
+    let p = py.detach(|| core::pseudo_inverse(&m, rcond)).py_err()?;
+    matrix_to_py(py, &p)
+}

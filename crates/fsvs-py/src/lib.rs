@@ -1,0 +1,57 @@
+//! PyO3 bindings of `fsvs-core`: the module `fsvs._fsvs`.
+//!
+//! One file per concept; each binding checks shapes, converts, runs the core
+//! with the GIL released (`py.detach`) and maps the core's errors onto
+//! specific `ValueError` subclasses. No math lives here.
+
+use pyo3::prelude::*;
+
+mod camera;
+mod contour;
+mod convert;
+mod errors;
+mod geometry;
+mod interaction;
+mod laws;
+mod path_following;
+mod rotation;
+mod shift;
+mod straight_line;
+
+/// The compiled core of fsvs.
+#[pymodule]
+fn _fsvs(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    m.add_class::<camera::CameraIntrinsics>()?;
+    m.add_class::<shift::ShiftEstimate>()?;
+    m.add_class::<rotation::RotationEstimate>()?;
+    m.add_class::<laws::Ibvs>()?;
+    m.add_class::<laws::FourierIbvs>()?;
+    m.add_class::<laws::CorrespondenceFreeIbvs>()?;
+    m.add_class::<straight_line::StraightLineServo>()?;
+    m.add_class::<path_following::PathFollowingServo>()?;
+    m.add_function(wrap_pyfunction!(contour::fourier_descriptors, m)?)?;
+    m.add_function(wrap_pyfunction!(contour::inverse_fourier_descriptors, m)?)?;
+    m.add_function(wrap_pyfunction!(contour::resample_contour, m)?)?;
+    m.add_function(wrap_pyfunction!(contour::contour_area, m)?)?;
+    m.add_function(wrap_pyfunction!(contour::contour_centroid, m)?)?;
+    m.add_function(wrap_pyfunction!(contour::orient_contour, m)?)?;
+    m.add_function(wrap_pyfunction!(contour::fractional_shift, m)?)?;
+    m.add_function(wrap_pyfunction!(shift::estimate_shift, m)?)?;
+    m.add_function(wrap_pyfunction!(shift::shift_scores, m)?)?;
+    m.add_function(wrap_pyfunction!(geometry::se3_exp, m)?)?;
+    m.add_function(wrap_pyfunction!(geometry::se3_log, m)?)?;
+    m.add_function(wrap_pyfunction!(geometry::so3_exp, m)?)?;
+    m.add_function(wrap_pyfunction!(geometry::so3_log, m)?)?;
+    m.add_function(wrap_pyfunction!(geometry::pose_to_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(geometry::matrix_to_pose, m)?)?;
+    m.add_function(wrap_pyfunction!(geometry::project_points, m)?)?;
+    m.add_function(wrap_pyfunction!(geometry::warp_rotation, m)?)?;
+    m.add_function(wrap_pyfunction!(geometry::estimate_homography, m)?)?;
+    m.add_function(wrap_pyfunction!(interaction::interaction_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(interaction::pseudo_inverse, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation::estimate_rotation, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation::taylor_warp, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,142 @@
+//! Bindings: path following with weighted Fourier errors.
+
+use fsvs_core::laws::{self as core, PathOptions};
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+
+use crate::convert::{depths, matrix4, matrix_to_py, points, poses, vec_to_py};
+use crate::errors::{MapPyErr, PathError};
+
+/// Path following (paper Algorithm 3): the weighted Fourier law with one weight per real
+/// coefficient of the Fourier error (2N weights), chosen each step as
+/// ``w = 1 + M^T (M M^T + rho I)^-1 (v_des - M 1)`` so that the velocity ``M w`` follows
+/// the twist ``v_des`` towards the current waypoint.
+///
+/// ``waypoints``: camera poses in the desired camera frame ``(M, 4, 4)`` (``cdMc``), visited
+/// in order, then the goal. ``reach_tolerance_m`` / ``reach_tolerance_deg``: when to
+/// advance. ``regularization``: rho relative to ``trace(M M^T)/6``. ``weight_bounds``:
+/// optional ``(lo, hi)`` with ``lo <= 1 <= hi``.
+#[pyclass(module = "fsvs", name = "PathFollowingServo")]
+pub struct PathFollowingServo {
+    inner: core::PathFollowingServo,
+}
+
+#[pymethods]
+impl PathFollowingServo {
+    #[new]
+    #[pyo3(signature = (desired, depth, waypoints, gain = 0.5, reach_tolerance_m = 0.005, reach_tolerance_deg = 1.0, regularization = 1e-3, weight_bounds = None, rcond = 1e-6))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        desired: &Bound<'_, PyAny>,
+        depth: &Bound<'_, PyAny>,
+        waypoints: &Bound<'_, PyAny>,
+        gain: f64,
+        reach_tolerance_m: f64,
+        reach_tolerance_deg: f64,
+        regularization: f64,
+        weight_bounds: Option<(f64, f64)>,
+        rcond: f64,
+    ) -> PyResult<Self> {
+        let d = points(desired, "desired")?;
+        let z = depths(depth, "depth")?;
+        let w = poses(waypoints, "waypoints")?;
+        if !reach_tolerance_deg.is_finite() || reach_tolerance_deg <= 0.0 {
+            return Err(PathError::new_err(format!(
+                "reach_tolerance_deg must be a positive finite number, got {reach_tolerance_deg}"
+            )));
+        }
+        let opts = PathOptions {
+            gain,
+            reach_tolerance_m,
+            reach_tolerance_rad: reach_tolerance_deg.to_radians(),
+            regularization,
+            weight_bounds,
+            rcond,
+        };
+        Ok(Self {
+            inner: core::PathFollowingServo::new(&d, z, &w, opts).py_err()?,
+        })
+    }
+
+    /// Velocity screw ``(6,)`` for the current points ``(N, 2)`` (order of desired) at the
+    /// camera pose ``cdMc`` (4x4, camera in the desired frame).
+    #[allow(non_snake_case)]
+    fn velocity<'py>(
+        &mut self,
+        py: Python<'py>,
+        current: &Bound<'py, PyAny>,
+        cdMc: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let c = points(current, "current")?;
+        let m = matrix4(cdMc, "cdMc")?;
+        let inner = &mut self.inner;
+        let v = py.detach(|| inner.velocity(&c, &m)).py_err()?;
+        Ok(vec_to_py(py, &v))
+    }
+
+    /// The matrix ``M`` ``(6, 2N)`` of the weighted law at ``current``: ``v = M @ w``.
+    fn weight_matrix<'py>(
+        &mut self,
+        py: Python<'py>,
+        current: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let c = points(current, "current")?;
+        let m = self.inner.compute_weight_matrix(&c).py_err()?.clone();
+        matrix_to_py(py, &m)
+    }
+
+    /// The weights of the last call ``(2N,)`` (Re, Im per frequency, DFT order).
+    #[getter]
+    fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_to_py(py, self.inner.weights())
+    }
+    /// Index of the current target waypoint (``total`` = the goal).
+    #[getter]
+    fn waypoint_index(&self) -> usize {
+        self.inner.waypoint_index()
+    }
+    /// Waypoints reached so far.
+    #[getter]
+    fn reached(&self) -> usize {
+        self.inner.reached()
+    }
+    /// Number of waypoints (goal excluded).
+    #[getter]
+    fn total(&self) -> usize {
+        self.inner.total()
+    }
+    /// Cosine between the achieved and the desired velocity of the last call.
+    #[getter]
+    fn cosine(&self) -> f64 {
+        self.inner.cosine()
+    }
+    /// The desired twist of the last call ``(6,)``.
+    #[getter]
+    fn desired_velocity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec_to_py(py, &self.inner.desired_velocity())
+    }
+    /// Whether a weight bound was active in the last call.
+    #[getter]
+    fn bound_active(&self) -> bool {
+        self.inner.bound_active()
+    }
+    /// Gain lambda (1/s).
+    #[getter]
+    fn get_gain(&self) -> f64 {
+        self.inner.gain()
+    }
+    #[setter]
+    fn set_gain(&mut self, g: f64) -> PyResult<()> {
+        self.inner.set_gain(g).py_err()
+    }
+    /// Number of points N.
+    #[getter]
+    fn n_points(&self) -> usize {
+        self.inner.len()
+    }
+    /// RMS point error of the last call.
+    #[getter]
+    fn error_rms(&self) -> f64 {
+        self.inner.error_rms()
+    }
+}

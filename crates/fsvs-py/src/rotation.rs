@@ -1,0 +1,129 @@
+//! Bindings: the Fourier–Taylor rotation estimate.
+
+use fsvs_core::rotation::{self as core, Axes, RotationModel, RotationOptions};
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+
+use crate::convert::{matrix3, matrix_to_py, points, points_to_py, vec_to_py, vector};
+use crate::errors::{MapPyErr, RotationError};
+
+/// Result of :func:`estimate_rotation`.
+///
+/// ``matrix`` (3x3): ``R = dRc`` with ``x_d ~ pi(R [x_c, 1])`` after the rest of the motion;
+/// ``angles_deg`` (3,): its theta-u in degrees; ``iterations``; ``converged``; ``scale``
+/// of the rest of the motion; ``history_deg`` (iterations, 3): theta-u after each step.
+#[pyclass(module = "fsvs", name = "RotationEstimate", frozen)]
+pub struct RotationEstimate {
+    inner: core::RotationEstimate,
+}
+
+#[pymethods]
+impl RotationEstimate {
+    /// ``dRc`` (3, 3).
+    #[getter]
+    fn matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        matrix_to_py(py, &self.inner.matrix)
+    }
+    /// theta-u of ``matrix``, degrees (3,).
+    #[getter]
+    fn angles_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v = self.inner.theta_u * 180.0 / std::f64::consts::PI;
+        vec_to_py(py, v.as_slice())
+    }
+    /// Iterations run.
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+    /// Whether the last update was below the tolerance.
+    #[getter]
+    fn converged(&self) -> bool {
+        self.inner.converged
+    }
+    /// Scale of the rest of the motion.
+    #[getter]
+    fn scale(&self) -> f64 {
+        self.inner.scale
+    }
+    /// theta-u (degrees) after each iteration, ``(iterations, 3)``.
+    #[getter]
+    fn history_deg<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let pts: Vec<Vec<f64>> = self
+            .inner
+            .history
+            .iter()
+            .map(|h| h.iter().map(|v| v.to_degrees()).collect())
+            .collect();
+        if pts.is_empty() {
+            return Ok(PyArray2::zeros(py, [0, 3], false));
+        }
+        PyArray2::from_vec2(py, &pts).map_err(|e| RotationError::new_err(e.to_string()))
+    }
+    fn __repr__(&self) -> String {
+        let a = self.inner.theta_u * 180.0 / std::f64::consts::PI;
+        format!(
+            "RotationEstimate(angles_deg=[{:.6}, {:.6}, {:.6}], iterations={}, converged={})",
+            a.x, a.y, a.z, self.inner.iterations, self.inner.converged
+        )
+    }
+}
+
+/// Estimates the rotation ``dRc`` between corresponding contours ``current`` and
+/// ``desired`` (normalized, ``(N, 2)``, same order) by the Taylor-linearized least
+/// squares of paper eqs. 11-17 in the Fourier domain, iterated as Algorithm 2.
+///
+/// ``axes``: ``"x"``, ``"y"``, ``"xy"``, ``"xyz"`` (any combination). ``model``:
+/// ``"general"`` (default: affine rest for axes without z, scale rest with z),
+/// ``"rotation"`` (rotation + image translation, k = 0 dropped: the paper's eq. 15),
+/// ``"pure"`` (pure rotation, k = 0 kept), ``"scale"``, ``"affine"`` (eqs. 16-17).
+/// ``frequencies``: keep the K lowest nonzero |k|. ``tolerance_deg``: stop when the
+/// update is below it. ``initial``: a starting rotation (3x3).
+#[pyfunction]
+#[pyo3(signature = (current, desired, axes = "xy", model = "general", frequencies = None, max_iterations = 50, tolerance_deg = 1e-7, initial = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn estimate_rotation(
+    py: Python<'_>,
+    current: &Bound<'_, PyAny>,
+    desired: &Bound<'_, PyAny>,
+    axes: &str,
+    model: &str,
+    frequencies: Option<usize>,
+    max_iterations: usize,
+    tolerance_deg: f64,
+    initial: Option<&Bound<'_, PyAny>>,
+) -> PyResult<RotationEstimate> {
+    let ax: Axes = axes.parse().py_err()?;
+    let model = RotationModel::parse(model, ax).py_err()?;
+    let c = points(current, "current")?;
+    let d = points(desired, "desired")?;
+    let initial = initial.map(|m| matrix3(m, "initial")).transpose()?;
+    let opts = RotationOptions {
+        axes: ax,
+        model,
+        frequencies,
+        max_iterations,
+        tolerance: tolerance_deg.to_radians(),
+        initial,
+    };
+    let inner = py
+        .detach(|| core::estimate_rotation(&c, &d, &opts))
+        .py_err()?;
+    Ok(RotationEstimate { inner })
+}
+
+/// First- or second-order Taylor approximation in theta-u (radians, ``(3,)``) of the
+/// rotation warp ``x' = pi(exp([theta_u]x) [x, y, 1])`` of normalized points ``(N, 2)``.
+#[pyfunction]
+#[pyo3(signature = (points, theta_u, order = 1))]
+pub fn taylor_warp<'py>(
+    py: Python<'py>,
+    points: &Bound<'py, PyAny>,
+    theta_u: &Bound<'py, PyAny>,
+    order: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let p = crate::convert::points(points, "points")?;
+    let w = Vector3::from(vector::<3>(theta_u, "theta_u")?);
+    let out = core::taylor_warp(&p, &w, order).py_err()?;
+    points_to_py(py, &out)
+}

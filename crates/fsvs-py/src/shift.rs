@@ -1,0 +1,94 @@
+//! Bindings: the cyclic-shift search.
+
+use fsvs_core::shift::{self as core, ShiftMethod};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+
+use crate::convert::{points, vec_to_py};
+use crate::errors::MapPyErr;
+
+/// Result of :func:`estimate_shift`.
+///
+/// ``shift`` (int in [0, N)): ``desired[m]`` corresponds to ``current[(m + shift) % N]``,
+/// i.e. ``numpy.roll(current, -shift, axis=0)`` is aligned with ``desired``.
+/// ``offset`` (float): the sub-sample shift ``shift + delta``, ``|delta| <= 0.5``.
+/// ``score`` in [0, 1] (1 = perfect). ``rotation_deg``: implied in-plane rotation, degrees.
+#[pyclass(module = "fsvs", name = "ShiftEstimate", frozen, get_all)]
+pub struct ShiftEstimate {
+    /// Integer shift.
+    pub shift: usize,
+    /// Sub-sample shift.
+    pub offset: f64,
+    /// Score of the chosen shift.
+    pub score: f64,
+    /// Implied in-plane rotation, degrees.
+    pub rotation_deg: f64,
+    /// Method name.
+    pub method: String,
+}
+
+#[pymethods]
+impl ShiftEstimate {
+    fn __repr__(&self) -> String {
+        format!(
+            "ShiftEstimate(shift={}, offset={:.4}, score={:.6}, rotation_deg={:.3}, method={:?})",
+            self.shift, self.offset, self.score, self.rotation_deg, self.method
+        )
+    }
+}
+
+impl ShiftEstimate {
+    pub(crate) fn from_core(e: core::ShiftEstimate, method: ShiftMethod) -> Self {
+        Self {
+            shift: e.shift,
+            offset: e.offset,
+            score: e.score,
+            rotation_deg: e.rotation.to_degrees(),
+            method: method.name().to_string(),
+        }
+    }
+}
+
+/// Estimates the cyclic shift between two contours of the same length N (>= 8).
+///
+/// ``method``: ``"affine"`` (default; least-squares residual of the best 2x2 map,
+/// exact for affine views and robust under perspective), ``"similarity"`` (complex
+/// cross-correlation) or ``"phase"`` (phase-only correlation). All N shifts are scored
+/// with FFTs in O(N log N). ``refine``: parabolic sub-sample offset. ``tie_tolerance``
+/// (default 0.01): among local optima within this of the best score, the one with the
+/// smallest implied in-plane rotation wins (symmetric shapes).
+#[pyfunction]
+#[pyo3(signature = (current, desired, method = "affine", refine = true, tie_tolerance = None))]
+pub fn estimate_shift(
+    py: Python<'_>,
+    current: &Bound<'_, PyAny>,
+    desired: &Bound<'_, PyAny>,
+    method: &str,
+    refine: bool,
+    tie_tolerance: Option<f64>,
+) -> PyResult<ShiftEstimate> {
+    let m: ShiftMethod = method.parse().py_err()?;
+    let c = points(current, "current")?;
+    let d = points(desired, "desired")?;
+    let e = py
+        .detach(|| core::estimate_shift(&c, &d, m, refine, tie_tolerance))
+        .py_err()?;
+    Ok(ShiftEstimate::from_core(e, m))
+}
+
+/// The score of every cyclic shift, ``(N,)`` in [0, 1] (higher is better); for
+/// ``affine`` it is ``1 - r(s)/||c~||^2`` with ``r(s)`` the least-squares residual.
+#[pyfunction]
+#[pyo3(signature = (current, desired, method = "affine"))]
+pub fn shift_scores<'py>(
+    py: Python<'py>,
+    current: &Bound<'py, PyAny>,
+    desired: &Bound<'py, PyAny>,
+    method: &str,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let m: ShiftMethod = method.parse().py_err()?;
+    let c = points(current, "current")?;
+    let d = points(desired, "desired")?;
+    let q = py.detach(|| core::shift_scores(&c, &d, m)).py_err()?;
+    Ok(vec_to_py(py, &q))
+}

@@ -1,0 +1,105 @@
+"""fsvs: frequency-domain visual servoing on planar contours.
+
+The real-time pieces (Fourier descriptors, the cyclic-shift search, rotation
+estimation, interaction matrices and the control laws) live in the compiled
+Rust core :mod:`fsvs._fsvs`; this package re-exports them and adds the
+simulator, scenario files, the command line and the plots.
+
+Frames and units: camera frame x right, y down, z forward; normalized image
+coordinates; velocity screws (vx, vy, vz, wx, wy, wz) of the camera in the
+camera frame (m/s, rad/s); poses ``cMo`` as 4x4 matrices; pose vectors in
+metres and degrees (theta-u).
+"""
+
+from ._fsvs import (
+    IBVS,
+    CameraError,
+    CameraIntrinsics,
+    ContourError,
+    CorrespondenceFreeIBVS,
+    FourierIBVS,
+    FsvsError,
+    GeometryError,
+    InteractionError,
+    LawError,
+    PathError,
+    PathFollowingServo,
+    RotationError,
+    RotationEstimate,
+    ShiftError,
+    ShiftEstimate,
+    StraightLineServo,
+    __version__,
+    contour_area,
+    contour_centroid,
+    estimate_homography,
+    estimate_rotation,
+    estimate_shift,
+    fourier_descriptors,
+    fractional_shift,
+    interaction_matrix,
+    inverse_fourier_descriptors,
+    matrix_to_pose,
+    orient_contour,
+    pose_to_matrix,
+    project_points,
+    pseudo_inverse,
+    resample_contour,
+    se3_exp,
+    se3_log,
+    shift_scores,
+    so3_exp,
+    so3_log,
+    taylor_warp,
+    warp_rotation,
+)
+from .scenario import Scenario, ScenarioError, load_scenario
+from .simulator import SimulationResult, simulate
+
+__all__ = [
+    "IBVS",
+    "CameraError",
+    "CameraIntrinsics",
+    "ContourError",
+    "CorrespondenceFreeIBVS",
+    "FourierIBVS",
+    "FsvsError",
+    "GeometryError",
+    "InteractionError",
+    "LawError",
+    "PathError",
+    "PathFollowingServo",
+    "RotationError",
+    "RotationEstimate",
+    "Scenario",
+    "ScenarioError",
+    "ShiftError",
+    "ShiftEstimate",
+    "SimulationResult",
+    "StraightLineServo",
+    "__version__",
+    "contour_area",
+    "contour_centroid",
+    "estimate_homography",
+    "estimate_rotation",
+    "estimate_shift",
+    "fourier_descriptors",
+    "fractional_shift",
+    "interaction_matrix",
+    "inverse_fourier_descriptors",
+    "load_scenario",
+    "matrix_to_pose",
+    "orient_contour",
+    "pose_to_matrix",
+    "project_points",
+    "pseudo_inverse",
+    "resample_contour",
+    "se3_exp",
+    "se3_log",
+    "shift_scores",
+    "simulate",
+    "so3_exp",
+    "so3_log",
+    "taylor_warp",
+    "warp_rotation",
+]

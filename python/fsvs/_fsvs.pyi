@@ -1,0 +1,262 @@
+"""Type stubs for the compiled core ``fsvs._fsvs`` (Rust, PyO3).
+
+Conventions (see ``docs/conventions.md``):
+
+* Points are float64 arrays of shape ``(N, 2)`` (``(N, 1, 2)`` accepted), one row
+  per point, in normalized image coordinates ``x = X/Z, y = Y/Z`` unless a name
+  says pixels.  Camera frame: x right, y down, z along the optical axis.
+* Depths are metres: a scalar or an ``(N,)`` array.
+* Velocity screws are ``(vx, vy, vz, wx, wy, wz)`` of the camera in the camera
+  frame, m/s and rad/s.
+* Poses are 4x4 homogeneous matrices; pose vectors are
+  ``[tx, ty, tz, thetaux, thetauy, thetauz]`` in metres and **degrees**.
+* Every invalid input raises a subclass of ``ValueError``.
+"""
+
+from typing import Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+_Array = npt.ArrayLike
+_F64 = npt.NDArray[np.float64]
+_C128 = npt.NDArray[np.complex128]
+_Depth = Union[float, npt.ArrayLike]
+
+__version__: str
+
+class FsvsError(ValueError):
+    """Base class of every error raised by the core."""
+
+class ContourError(FsvsError):
+    """A contour is invalid: shape, non-finite values, too few points, zero area."""
+
+class CameraError(FsvsError):
+    """Camera intrinsics are invalid (non-positive or non-finite focal length...)."""
+
+class ShiftError(FsvsError):
+    """The cyclic shift search got invalid input (unknown method, length mismatch)."""
+
+class InteractionError(FsvsError):
+    """An interaction matrix could not be built (bad depth, bad DOF mask)."""
+
+class LawError(FsvsError):
+    """A control law got an invalid parameter (gain, weights, frequencies...)."""
+
+class RotationError(FsvsError):
+    """Rotation estimation got invalid input (unknown axes, length mismatch)."""
+
+class GeometryError(FsvsError):
+    """A pose, rotation or homography is invalid (not 4x4, not finite, degenerate)."""
+
+class PathError(FsvsError):
+    """Path following got invalid waypoints, tolerances or weight bounds."""
+
+# --- camera -----------------------------------------------------------------
+
+class CameraIntrinsics:
+    """Pinhole intrinsics: u = fx*x + cx, v = fy*y + cy (pixels)."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    def __init__(self, fx: float, fy: float, cx: float, cy: float) -> None: ...
+    def pixels_to_normalized(self, pixels: _Array) -> _F64: ...
+    def normalized_to_pixels(self, points: _Array) -> _F64: ...
+    def __repr__(self) -> str: ...
+
+# --- contours & descriptors --------------------------------------------------
+
+def fourier_descriptors(points: _Array) -> _C128: ...
+def inverse_fourier_descriptors(descriptors: _Array) -> _F64: ...
+def resample_contour(points: _Array, n: int) -> _F64: ...
+def contour_area(points: _Array) -> float: ...
+def contour_centroid(points: _Array) -> _F64: ...
+def orient_contour(points: _Array) -> _F64: ...
+def fractional_shift(points: _Array, delta: float) -> _F64: ...
+
+# --- shift search ----------------------------------------------------------------
+
+class ShiftEstimate:
+    shift: int
+    offset: float
+    score: float
+    rotation_deg: float
+    method: str
+    def __repr__(self) -> str: ...
+
+def estimate_shift(
+    current: _Array,
+    desired: _Array,
+    method: str = "affine",
+    refine: bool = True,
+    tie_tolerance: Optional[float] = None,
+) -> ShiftEstimate: ...
+def shift_scores(current: _Array, desired: _Array, method: str = "affine") -> _F64: ...
+
+# --- geometry --------------------------------------------------------------------
+
+def se3_exp(twist: _Array) -> _F64: ...
+def se3_log(matrix: _Array) -> _F64: ...
+def so3_exp(theta_u: _Array) -> _F64: ...
+def so3_log(rotation: _Array) -> _F64: ...
+def pose_to_matrix(pose: _Array) -> _F64: ...
+def matrix_to_pose(matrix: _Array) -> _F64: ...
+def project_points(cMo: _Array, points: _Array) -> tuple[_F64, _F64]: ...
+def warp_rotation(points: _Array, rotation: _Array) -> _F64: ...
+def estimate_homography(current: _Array, desired: _Array) -> _F64: ...
+
+# --- interaction ---------------------------------------------------------------
+
+def interaction_matrix(points: _Array, depth: _Depth) -> _F64: ...
+def pseudo_inverse(matrix: _Array, rcond: float = 1e-6) -> _F64: ...
+
+# --- rotation estimation -----------------------------------------------------
+
+class RotationEstimate:
+    matrix: _F64
+    angles_deg: _F64
+    iterations: int
+    scale: float
+    converged: bool
+    history_deg: _F64
+    def __repr__(self) -> str: ...
+
+def estimate_rotation(
+    current: _Array,
+    desired: _Array,
+    axes: str = "xy",
+    model: str = "rotation",
+    frequencies: Optional[int] = None,
+    max_iterations: int = 50,
+    tolerance_deg: float = 1e-7,
+    initial: Optional[_Array] = None,
+) -> RotationEstimate: ...
+def taylor_warp(points: _Array, theta_u: _Array, order: int = 1) -> _F64: ...
+
+# --- control laws ------------------------------------------------------------
+
+class IBVS:
+    gain: float
+    n_points: int
+    def __init__(
+        self,
+        desired: _Array,
+        depth: _Depth,
+        gain: float = 0.5,
+        interaction: str = "desired",
+        dof: Optional[Sequence[str]] = None,
+        rcond: float = 1e-6,
+    ) -> None: ...
+    def velocity(self, current: _Array, depth: Optional[_Depth] = None) -> _F64: ...
+    @property
+    def error(self) -> _F64: ...
+    @property
+    def error_rms(self) -> float: ...
+
+class FourierIBVS:
+    gain: float
+    n_points: int
+    def __init__(
+        self,
+        desired: _Array,
+        depth: _Depth,
+        gain: float = 0.5,
+        frequencies: Optional[int] = None,
+        weights: Optional[_Array] = None,
+        interaction: str = "desired",
+        dof: Optional[Sequence[str]] = None,
+        rcond: float = 1e-6,
+    ) -> None: ...
+    def velocity(self, current: _Array, depth: Optional[_Depth] = None) -> _F64: ...
+    def set_weights(self, weights: Optional[_Array]) -> None: ...
+    @property
+    def selected_frequencies(self) -> npt.NDArray[np.int64]: ...
+    @property
+    def error_rms(self) -> float: ...
+
+class CorrespondenceFreeIBVS:
+    gain: float
+    n_points: int
+    def __init__(
+        self,
+        desired: _Array,
+        depth: _Depth,
+        gain: float = 0.5,
+        shift_method: str = "affine",
+        interaction: str = "desired",
+        dof: Optional[Sequence[str]] = None,
+        subsample: bool = False,
+        rcond: float = 1e-6,
+    ) -> None: ...
+    def velocity(self, current: _Array, depth: Optional[_Depth] = None) -> _F64: ...
+    @property
+    def shift(self) -> int: ...
+    @property
+    def offset(self) -> float: ...
+    @property
+    def score(self) -> float: ...
+    @property
+    def aligned(self) -> _F64: ...
+    @property
+    def error_rms(self) -> float: ...
+
+class StraightLineServo:
+    gain: float
+    rotation_gain: float
+    n_points: int
+    def __init__(
+        self,
+        desired: _Array,
+        depth: _Depth,
+        gain: float = 0.5,
+        rotation_gain: Optional[float] = None,
+        dof: Optional[Sequence[str]] = None,
+        estimator: str = "auto",
+        shift_method: Optional[str] = None,
+        frequencies: Optional[int] = None,
+    ) -> None: ...
+    def velocity(self, current: _Array) -> _F64: ...
+    @property
+    def rotation(self) -> _F64: ...
+    @property
+    def angles_deg(self) -> _F64: ...
+    @property
+    def shift(self) -> int: ...
+    @property
+    def error_rms(self) -> float: ...
+
+class PathFollowingServo:
+    gain: float
+    n_points: int
+    def __init__(
+        self,
+        desired: _Array,
+        depth: _Depth,
+        waypoints: _Array,
+        gain: float = 0.5,
+        reach_tolerance_m: float = 0.005,
+        reach_tolerance_deg: float = 1.0,
+        regularization: float = 1e-3,
+        weight_bounds: Optional[tuple[float, float]] = None,
+        rcond: float = 1e-6,
+    ) -> None: ...
+    def velocity(self, current: _Array, cdMc: _Array) -> _F64: ...
+    def weight_matrix(self, current: _Array) -> _F64: ...
+    @property
+    def weights(self) -> _F64: ...
+    @property
+    def waypoint_index(self) -> int: ...
+    @property
+    def reached(self) -> int: ...
+    @property
+    def total(self) -> int: ...
+    @property
+    def cosine(self) -> float: ...
+    @property
+    def desired_velocity(self) -> _F64: ...
+    @property
+    def bound_active(self) -> bool: ...
+    @property
+    def error_rms(self) -> float: ...
