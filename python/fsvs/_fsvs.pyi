@@ -238,7 +238,7 @@ class PathFollowingServo:
         gain: float = 0.5,
         reach_tolerance_m: float = 0.005,
         reach_tolerance_deg: float = 1.0,
-        regularization: float = 1e-3,
+        regularization: float = 1e-8,
         weight_bounds: Optional[tuple[float, float]] = None,
         rcond: float = 1e-6,
     ) -> None: ...

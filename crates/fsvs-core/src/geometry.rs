@@ -6,7 +6,7 @@
 //! (`P_c = cRo·P_o + cto`); rotation vectors are θu (axis × angle, radians
 //! unless a name says degrees); twists are `(v, ω)`: linear then angular.
 
-use nalgebra::{DMatrix, Matrix3, Matrix4, Vector3, SVD};
+use nalgebra::{Matrix3, Matrix4, Vector3};
 use thiserror::Error;
 
 use crate::Point2;
@@ -333,7 +333,8 @@ pub fn estimate_homography(
     }
     let tc = normalization(current);
     let td = normalization(desired);
-    let mut a = DMatrix::<f64>::zeros(2 * n, 9);
+    // Accumulate the 9×9 normal matrix AᵀA of the DLT rows directly (no 2N×9 matrix).
+    let mut ata = nalgebra::SMatrix::<f64, 9, 9>::zeros();
     for i in 0..n {
         let c = tc * Vector3::new(current[i][0], current[i][1], 1.0);
         let d = td * Vector3::new(desired[i][0], desired[i][1], 1.0);
@@ -341,14 +342,22 @@ pub fn estimate_homography(
         let (x, y) = (d.x / d.z, d.y / d.z);
         let r0 = [-x, -y, -1.0, 0.0, 0.0, 0.0, u * x, u * y, u];
         let r1 = [0.0, 0.0, 0.0, -x, -y, -1.0, v * x, v * y, v];
-        for j in 0..9 {
-            a[(2 * i, j)] = r0[j];
-            a[(2 * i + 1, j)] = r1[j];
+        for r in [r0, r1] {
+            for j in 0..9 {
+                for k in j..9 {
+                    ata[(j, k)] += r[j] * r[k];
+                }
+            }
         }
     }
-    // Smallest right singular vector of A via the 9×9 normal matrix (A is well scaled).
-    let ata = a.transpose() * &a;
-    let svd = SVD::new(ata, false, true);
+    for j in 0..9 {
+        for k in 0..j {
+            ata[(j, k)] = ata[(k, j)];
+        }
+    }
+    // Smallest right singular vector of A via the 9×9 normal matrix (A is well scaled
+    // after Hartley normalization).
+    let svd = nalgebra::SVD::new(ata, false, true);
     let vt = svd
         .v_t
         .ok_or_else(|| GeometryError::Homography("SVD failed".into()))?;
@@ -441,7 +450,7 @@ pub fn decompose_homography(
 
 /// The rotation nearest to `m` in the Frobenius norm (polar factor by SVD, det +1).
 pub fn nearest_rotation(m: &Matrix3<f64>) -> Result<Matrix3<f64>, GeometryError> {
-    let svd = SVD::new(*m, true, true);
+    let svd = nalgebra::SVD::new(*m, true, true);
     let (u, vt) = match (svd.u, svd.v_t) {
         (Some(u), Some(vt)) => (u, vt),
         _ => return Err(GeometryError::Homography("SVD failed".into())),

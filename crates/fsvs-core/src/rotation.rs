@@ -31,7 +31,7 @@
 
 use std::str::FromStr;
 
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3, SVD};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use num_complex::Complex64;
 use thiserror::Error;
 
@@ -172,6 +172,8 @@ pub struct RotationOptions {
     pub tolerance: f64,
     /// Starting rotation (default identity).
     pub initial: Option<Matrix3<f64>>,
+    /// Record θu after every iteration in [`RotationEstimate::history`] (allocates).
+    pub record_history: bool,
 }
 
 impl Default for RotationOptions {
@@ -183,6 +185,7 @@ impl Default for RotationOptions {
             max_iterations: 50,
             tolerance: 1e-7_f64.to_radians(),
             initial: None,
+            record_history: true,
         }
     }
 }
@@ -200,7 +203,7 @@ pub struct RotationEstimate {
     pub converged: bool,
     /// The scale of the rest of the motion (σ, or `sqrt|det A|` for affine; 1 for pure rotation).
     pub scale: f64,
-    /// θu (radians) after each iteration.
+    /// θu (radians) after each iteration (empty unless `record_history`).
     pub history: Vec<Vector3<f64>>,
 }
 
@@ -325,7 +328,9 @@ impl RotationEstimator {
             let (dtheta, s) = unpack(opts, &x, &mut ab);
             scale = s;
             theta += dtheta;
-            history.push(theta);
+            if opts.record_history {
+                history.push(theta);
+            }
             if !theta.iter().all(|v| v.is_finite()) {
                 return Err(RotationError::Singular);
             }
@@ -460,7 +465,7 @@ impl RotationEstimator {
         for i in p..MAX_UNKNOWNS {
             ata[(i, i)] = diag_mean;
         }
-        let svd = SVD::new(ata, true, true);
+        let svd = nalgebra::SVD::new(ata, true, true);
         let smax = svd.singular_values.max();
         let smin = svd.singular_values.min();
         if !(smin > 1e-14 * smax) {

@@ -24,7 +24,7 @@ pub struct PathFollowingServo {
 #[pymethods]
 impl PathFollowingServo {
     #[new]
-    #[pyo3(signature = (desired, depth, waypoints, gain = 0.5, reach_tolerance_m = 0.005, reach_tolerance_deg = 1.0, regularization = 1e-3, weight_bounds = None, rcond = 1e-6))]
+    #[pyo3(signature = (desired, depth, waypoints, gain = 0.5, reach_tolerance_m = 0.005, reach_tolerance_deg = 1.0, regularization = 1e-8, weight_bounds = None, rcond = 1e-6))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         desired: &Bound<'_, PyAny>,

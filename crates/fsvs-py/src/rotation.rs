@@ -105,6 +105,7 @@ pub fn estimate_rotation(
         max_iterations,
         tolerance: tolerance_deg.to_radians(),
         initial,
+        record_history: true,
     };
     let inner = py
         .detach(|| core::estimate_rotation(&c, &d, &opts))

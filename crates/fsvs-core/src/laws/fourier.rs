@@ -112,33 +112,19 @@ impl FourierIbvs {
         let desired_pts = law.desired.clone();
         let depth = law.desired_depth.clone();
         let mut j = DMatrix::zeros(2 * k, 6);
-        law.fourier_jacobian(&desired_pts, &depth, &mut j);
+        fourier_jacobian(
+            &mut law.fft,
+            &mut law.cols,
+            &law.freq,
+            &desired_pts,
+            &depth,
+            &mut j,
+        );
         if mode == InteractionMode::Desired {
             law.pinv_desired = Some(masked_pinv(&j, &dof, rcond)?);
         }
         law.j_desired = j;
         Ok(law)
-    }
-
-    /// Real-form Fourier Jacobian `[Re J_F; Im J_F]` (rows interleaved per frequency).
-    fn fourier_jacobian(&mut self, pts: &[Point2], depth: &Depths, out: &mut DMatrix<f64>) {
-        let n = self.n;
-        for (i, p) in pts.iter().enumerate() {
-            let rows = point_rows(p[0], p[1], depth.at(i));
-            for c in 0..6 {
-                self.cols[c * n + i] = Complex64::new(rows[0][c], rows[1][c]);
-            }
-        }
-        for c in 0..6 {
-            self.fft.forward(&mut self.cols[c * n..(c + 1) * n]);
-        }
-        for (j, &k) in self.freq.iter().enumerate() {
-            for c in 0..6 {
-                let z = self.cols[c * n + k];
-                out[(2 * j, c)] = z.re;
-                out[(2 * j + 1, c)] = z.im;
-            }
-        }
     }
 
     /// Replaces the weights: `K` (per frequency) or `2K` (per real coefficient) finite values.
@@ -257,22 +243,53 @@ impl FourierIbvs {
                 super::apply_pinv(p, &self.rhs, 1.0)
             }
             InteractionMode::Current | InteractionMode::Mean => {
-                let depth = current_depth
-                    .cloned()
-                    .unwrap_or_else(|| self.desired_depth.clone());
-                let mut j = std::mem::replace(&mut self.j_work, DMatrix::zeros(0, 0));
-                self.fourier_jacobian(current, &depth, &mut j);
+                let depth = current_depth.unwrap_or(&self.desired_depth);
+                fourier_jacobian(
+                    &mut self.fft,
+                    &mut self.cols,
+                    &self.freq,
+                    current,
+                    depth,
+                    &mut self.j_work,
+                );
                 if self.mode == InteractionMode::Mean {
-                    j += &self.j_desired;
-                    j *= 0.5;
+                    self.j_work += &self.j_desired;
+                    self.j_work *= 0.5;
                 }
-                let x = masked_lstsq(&j, &self.rhs, &self.dof, self.rcond);
-                self.j_work = j;
-                let x = x?;
+                let x = masked_lstsq(&self.j_work, &self.rhs, &self.dof, self.rcond)?;
                 [x[0], x[1], x[2], x[3], x[4], x[5]]
             }
         };
         check_twist(&v, "Fourier IBVS")?;
         Ok(v)
+    }
+}
+
+/// Real-form Fourier Jacobian `[Re J_F; Im J_F]` (rows interleaved per selected
+/// frequency): column `c` is the FFT of column `c` of `L_z = L_x + i·L_y`.
+fn fourier_jacobian(
+    fft: &mut FftPair,
+    cols: &mut [Complex64],
+    freq: &[usize],
+    pts: &[Point2],
+    depth: &Depths,
+    out: &mut DMatrix<f64>,
+) {
+    let n = pts.len();
+    for (i, p) in pts.iter().enumerate() {
+        let rows = point_rows(p[0], p[1], depth.at(i));
+        for c in 0..6 {
+            cols[c * n + i] = Complex64::new(rows[0][c], rows[1][c]);
+        }
+    }
+    for c in 0..6 {
+        fft.forward(&mut cols[c * n..(c + 1) * n]);
+    }
+    for (j, &k) in freq.iter().enumerate() {
+        for c in 0..6 {
+            let z = cols[c * n + k];
+            out[(2 * j, c)] = z.re;
+            out[(2 * j + 1, c)] = z.im;
+        }
     }
 }

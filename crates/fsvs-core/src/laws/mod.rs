@@ -213,18 +213,80 @@ pub(crate) fn masked_lstsq(
     let lmin = eig.eigenvalues.min();
     if lmax > 0.0 && lmin > 1e4 * rcond * rcond * lmax && lmin > 1e-12 * lmax {
         let q = eig.eigenvectors;
-        let mut y = q.transpose() * atb;
-        for i in 0..6 {
-            y[i] /= eig.eigenvalues[i];
-        }
-        let mut x = q * y;
-        for i in 0..6 {
-            if !dof.is_active(i) {
-                x[i] = 0.0;
+        let solve = |rhs: &Vector6<f64>| -> Vector6<f64> {
+            let mut y = q.transpose() * rhs;
+            for i in 0..6 {
+                y[i] /= eig.eigenvalues[i];
+            }
+            let mut x = q * y;
+            for i in 0..6 {
+                if !dof.is_active(i) {
+                    x[i] = 0.0;
+                }
+            }
+            x
+        };
+        let mut x = solve(&atb);
+        // One step of iterative refinement (semi-normal equations): r = b − L·x,
+        // x += (LᵀL)⁻¹Lᵀr. It brings the error from O(κ²ε) close to the SVD's O(κε).
+        let mut atr = Vector6::<f64>::zeros();
+        for r in 0..l.nrows() {
+            let mut lx = 0.0;
+            for i in 0..6 {
+                lx += l[(r, i)] * x[i];
+            }
+            let res = b[r] - lx;
+            for i in 0..6 {
+                atr[i] += l[(r, i)] * res;
             }
         }
+        for i in 0..6 {
+            if !dof.is_active(i) {
+                atr[i] = 0.0;
+            }
+        }
+        x += solve(&atr);
         return Ok(x);
     }
     let p = masked_pinv(l, dof, rcond)?;
     Ok(Vector6::from_column_slice((p * b).as_slice()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::interaction::{interaction_matrix, Depths};
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The 6×6 normal-equation route agrees with the SVD pseudo-inverse to 1e-9
+        /// relative on well-conditioned interaction matrices, with and without a mask.
+        #[test]
+        fn normal_equations_match_svd(
+            pts in proptest::collection::vec((-0.4f64..0.4, -0.4f64..0.4, 0.5f64..2.0), 8..200),
+            x0 in proptest::array::uniform6(-0.5f64..0.5),
+            e in proptest::collection::vec(-0.01f64..0.01, 400),
+            mask_bits in 1u8..64,
+        ) {
+            let p: Vec<[f64; 2]> = pts.iter().map(|t| [t.0, t.1]).collect();
+            let z = Depths::PerPoint(pts.iter().map(|t| t.2).collect());
+            let l = interaction_matrix(&p, &z).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            // an error near the range of L, as in a servo: e = L·x0 + noise
+            let noise = DVector::from_iterator(l.nrows(), e.iter().copied().take(l.nrows()));
+            let b = &l * nalgebra::DVector::from_column_slice(&x0) + noise;
+            let mask = DofMask(std::array::from_fn(|i| mask_bits & (1 << i) != 0));
+            let sub = l.select_columns(mask.active().collect::<Vec<_>>().iter());
+            let sv = sub.singular_values();
+            prop_assume!(sv.min() > 1e-3 * sv.max());
+            let fast = masked_lstsq(&l, &b, &mask, 1e-6).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            let slow = masked_pinv(&l, &mask, 1e-6).map_err(|e| TestCaseError::fail(e.to_string()))? * &b;
+            let scale = slow.norm().max(1e-300);
+            for i in 0..6 {
+                prop_assert!((fast[i] - slow[i]).abs() <= 1e-9 * scale, "{} vs {}", fast[i], slow[i]);
+                if !mask.is_active(i) {
+                    prop_assert_eq!(fast[i], 0.0);
+                }
+            }
+        }
+    }
 }

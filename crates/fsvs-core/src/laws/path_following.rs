@@ -75,7 +75,7 @@ impl Default for PathOptions {
             gain: 0.5,
             reach_tolerance_m: 0.005,
             reach_tolerance_rad: 1f64.to_radians(),
-            regularization: 1e-3,
+            regularization: 1e-8,
             weight_bounds: None,
             rcond: 1e-6,
         }

@@ -135,6 +135,7 @@ impl StraightLineServo {
             max_iterations: 30,
             tolerance: 1e-9,
             initial: None,
+            record_history: false,
         };
         let shift = match shift_method {
             Some(m) => Some(ShiftEstimator::new(desired, m)?),

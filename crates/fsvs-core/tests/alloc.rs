@@ -1,0 +1,205 @@
+//! Every control law's `velocity()` allocates nothing once the law is built.
+//!
+//! A counting global allocator (per thread, so parallel tests do not disturb
+//! each other) counts the allocations made during repeated `velocity()` calls.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use fsvs_core::geometry::{pose_to_matrix, project_points};
+use fsvs_core::interaction::{Depths, DofMask};
+use fsvs_core::laws::{
+    CorrespondenceFreeIbvs, FourierIbvs, Ibvs, InteractionMode, PathFollowingServo, PathOptions,
+    RotationSource, StraightLineServo,
+};
+use fsvs_core::shift::ShiftMethod;
+use fsvs_core::Point2;
+
+struct Counting;
+
+thread_local! {
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        COUNT.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations<F: FnMut()>(mut f: F) -> usize {
+    f(); // warm-up (lazy statics, first-touch)
+    let before = COUNT.with(|c| c.get());
+    for _ in 0..10 {
+        f();
+    }
+    COUNT.with(|c| c.get()) - before
+}
+
+type Views = (Vec<Point2>, Vec<f64>, Vec<Point2>, Vec<f64>);
+
+fn views(n: usize) -> Result<Views, Box<dyn std::error::Error>> {
+    let obj: Vec<[f64; 3]> = (0..n)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / n as f64;
+            let r = 0.08 * (1.0 + 0.2 * (2.0 * t).cos() + 0.1 * (3.0 * t).sin());
+            [r * t.cos(), r * t.sin(), 0.0]
+        })
+        .collect();
+    let (d, zd) = project_points(&pose_to_matrix(&[0.0, 0.0, 1.0, 0.0, 0.0, 0.0])?, &obj)?;
+    let (c, zc) = project_points(&pose_to_matrix(&[0.02, -0.01, 1.1, 6.0, -4.0, 15.0])?, &obj)?;
+    Ok((d, zd, c, zc))
+}
+
+#[test]
+fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
+    let n = 128;
+    let (d, zd, c, zc) = views(n)?;
+    let rolled: Vec<Point2> = (0..n).map(|m| c[(m + 9) % n]).collect();
+    let zdesired = Depths::PerPoint(zd.clone());
+    let zcurrent = Depths::PerPoint(zc.clone());
+    let all = DofMask::all();
+    let five = DofMask::from_names(&["tx", "ty", "tz", "rx", "rz"])?;
+    let mut report = Vec::new();
+
+    for mode in [
+        InteractionMode::Desired,
+        InteractionMode::Current,
+        InteractionMode::Mean,
+    ] {
+        for dof in [all, five] {
+            let mut law = Ibvs::new(&d, zdesired.clone(), 0.5, mode, dof, 1e-6)?;
+            report.push((
+                format!("ibvs {mode:?}"),
+                allocations(|| {
+                    assert!(law.velocity(&c, Some(&zcurrent)).is_ok());
+                }),
+            ));
+            let mut law =
+                FourierIbvs::new(&d, zdesired.clone(), 0.5, Some(40), None, mode, dof, 1e-6)?;
+            report.push((
+                format!("fourier {mode:?}"),
+                allocations(|| {
+                    assert!(law.velocity(&c, Some(&zcurrent)).is_ok());
+                }),
+            ));
+        }
+        for sub in [false, true] {
+            for method in [
+                ShiftMethod::Affine,
+                ShiftMethod::Similarity,
+                ShiftMethod::Phase,
+            ] {
+                let mut law = CorrespondenceFreeIbvs::new(
+                    &d,
+                    zdesired.clone(),
+                    0.5,
+                    method,
+                    mode,
+                    all,
+                    sub,
+                    1e-6,
+                )?;
+                report.push((
+                    format!("correspondence-free {mode:?} {method:?} {sub}"),
+                    allocations(|| {
+                        assert!(law.velocity(&rolled, None).is_ok());
+                    }),
+                ));
+            }
+        }
+    }
+    // a current contour of another length is resampled in place
+    let longer: Vec<Point2> = (0..2 * n)
+        .map(|i| {
+            if i % 2 == 0 {
+                c[i / 2]
+            } else {
+                let (a, b) = (c[i / 2], c[(i / 2 + 1) % n]);
+                [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0]
+            }
+        })
+        .collect();
+    let mut law = CorrespondenceFreeIbvs::new(
+        &d,
+        Depths::Uniform(1.0),
+        0.5,
+        ShiftMethod::Affine,
+        InteractionMode::Desired,
+        all,
+        false,
+        1e-6,
+    )?;
+    report.push((
+        "correspondence-free resampled".into(),
+        allocations(|| {
+            assert!(law.velocity(&longer, None).is_ok());
+        }),
+    ));
+    for (source, dof) in [
+        (RotationSource::Fourier, five),
+        (RotationSource::Fourier, all),
+        (RotationSource::Homography, all),
+    ] {
+        let mut law =
+            StraightLineServo::new(&d, zdesired.clone(), 0.5, None, dof, source, None, None)?;
+        report.push((
+            format!("straight-line {source:?}"),
+            allocations(|| {
+                assert!(law.velocity(&c).is_ok());
+            }),
+        ));
+        let mut law = StraightLineServo::new(
+            &d,
+            zdesired.clone(),
+            0.5,
+            None,
+            dof,
+            source,
+            Some(ShiftMethod::Affine),
+            None,
+        )?;
+        report.push((
+            format!("straight-line {source:?} + shift"),
+            allocations(|| {
+                assert!(law.velocity(&rolled).is_ok());
+            }),
+        ));
+    }
+    let wp = [pose_to_matrix(&[0.05, 0.0, -0.05, 0.0, 0.0, 5.0])?];
+    let mut law = PathFollowingServo::new(&d, zdesired.clone(), &wp, PathOptions::default())?;
+    let pose = pose_to_matrix(&[0.02, -0.01, -0.1, 6.0, -4.0, 15.0])?;
+    report.push((
+        "path-following".into(),
+        allocations(|| {
+            assert!(law.velocity(&c, &pose).is_ok());
+        }),
+    ));
+    let bounded = PathOptions {
+        weight_bounds: Some((0.0, 3.0)),
+        ..PathOptions::default()
+    };
+    let mut law = PathFollowingServo::new(&d, zdesired, &wp, bounded)?;
+    report.push((
+        "path-following bounded".into(),
+        allocations(|| {
+            assert!(law.velocity(&c, &pose).is_ok());
+        }),
+    ));
+
+    let bad: Vec<_> = report.iter().filter(|(_, n)| *n > 0).collect();
+    assert!(bad.is_empty(), "allocating laws: {bad:?}");
+    assert!(report.len() >= 30);
+    Ok(())
+}
