@@ -1,0 +1,284 @@
+"""The ``fsvs`` command line: run scenario files, the demo, and the paper's experiments.
+
+Exit codes: 0 converged (every run, for ``reproduce``), 1 ran but did not
+converge, 2 invalid input (``fsvs: error: <file>: <key>: <what was expected>``
+on stderr, no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Optional, Sequence, TextIO
+
+from .scenario import (
+    Scenario,
+    ScenarioError,
+    builtin_scenario_path,
+    builtin_scenarios,
+    load_scenario,
+    with_method,
+)
+from .simulator import SimulationResult, simulate
+
+__all__ = ["main", "summary_lines"]
+
+DEMO_SCENARIO = "paper-fig5-correspondence-free"
+
+#: Comparison figures of ``reproduce``: (file, title, [(scenario, method or None, label)]).
+_COMPARISONS: tuple[tuple[str, tuple[tuple[str, Optional[str], str], ...]], ...] = (
+    (
+        "compare-fig2-fig3.png",
+        (
+            ("paper-fig2-straight-line-5dof", None, "straight-line (Fig. 2)"),
+            ("paper-fig3-ibvs-5dof", None, "IBVS (Fig. 3)"),
+        ),
+    ),
+    (
+        "compare-fig4.png",
+        (
+            ("paper-fig4-path-following", "ibvs", "IBVS (Fig. 4a)"),
+            ("paper-fig4-path-following", None, "path following (Fig. 4c)"),
+        ),
+    ),
+    (
+        "compare-fig5.png",
+        (
+            ("paper-fig5-correspondence-free", "ibvs", "IBVS, true correspondence"),
+            ("paper-fig5-correspondence-free", None, "correspondence-free (Fig. 5)"),
+        ),
+    ),
+)
+
+
+def _error(message: str) -> int:
+    print(f"fsvs: error: {message}", file=sys.stderr)
+    return 2
+
+
+def summary_lines(result: SimulationResult) -> list[str]:
+    """A short human-readable summary of a result (status, errors, path, shift)."""
+    lines = [
+        f"{result.name} ({result.method}): {result.status} after {result.iterations} iterations"
+        + (f" ({result.stop_reason})" if result.status in ("target_lost", "diverged") else ""),
+        f"  final feature RMS    {result.final_feature_rms:.3g} (normalized)",
+        f"  final pose error     {result.final_translation_error_m:.3g} m, "
+        f"{result.final_rotation_error_deg:.3g} deg",
+        f"  path length          {result.path_length_m:.4f} m "
+        f"(max deviation from the straight line {result.max_line_deviation_m:.4f} m)",
+    ]
+    if result.shift is not None:
+        s = result.shift
+        lines.append(
+            f"  shift                true {s['true']}, first {s['first']}, final {s['final']}"
+        )
+    if result.waypoints is not None:
+        w = result.waypoints
+        lines.append(
+            f"  waypoints            {w['reached']}/{w['total']} reached, "
+            f"max deviation from the path {float(w['max_path_deviation_m']):.4f} m"
+        )
+    lines.append(f"  median law time      {result.median_iteration_us:.1f} us per iteration")
+    return lines
+
+
+def _print_summary(result: SimulationResult, stream: TextIO) -> None:
+    for line in summary_lines(result):
+        print(line, file=stream)
+
+
+def _progress_wanted(quiet: bool) -> bool:
+    return not quiet and sys.stdout.isatty()
+
+
+def _run_one(
+    scenario: Scenario, out: Path, plots: bool, quiet: bool
+) -> tuple[SimulationResult, list[Path]]:
+    result = simulate(scenario, progress=_progress_wanted(quiet))
+    json_path, npz_path = result.save(out)
+    written = [json_path, npz_path]
+    if plots:
+        from .plots import save_figures
+
+        written.extend(save_figures(result, out))
+    return result, written
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.file)
+    out = Path(args.out) if args.out else Path("out") / scenario.name
+    result, written = _run_one(scenario, out, plots=not args.no_plots, quiet=args.quiet)
+    if not args.quiet:
+        _print_summary(result, sys.stdout)
+        print(f"  wrote {out}/ ({', '.join(p.name for p in written)})")
+    return 0 if result.converged else 1
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    scenario = load_scenario(builtin_scenario_path(DEMO_SCENARIO))
+    out = Path(args.out)
+    started = time.perf_counter()
+    result, written = _run_one(scenario, out, plots=True, quiet=False)
+    _print_summary(result, sys.stdout)
+    print(f"  took {time.perf_counter() - started:.1f} s")
+    print(f"results: {out / 'result.json'}, {out / 'trajectory.npz'}")
+    print(f"figures: {out / 'summary.png'} (and {', '.join(p.name for p in written[3:])})")
+    return 0 if result.converged else 1
+
+
+def _report_row(result: SimulationResult, folder: str) -> str:
+    shift = "–"
+    if result.shift is not None:
+        shift = f"{result.shift['true']} / {result.shift['first']} / {result.shift['final']}"
+    waypoints = "–"
+    if result.waypoints is not None:
+        w = result.waypoints
+        waypoints = f"{w['reached']}/{w['total']}, {float(w['max_path_deviation_m']):.4f} m"
+    cells = [
+        f"[{result.name}]({folder}/summary.png)",
+        result.method,
+        result.status,
+        str(result.iterations),
+        f"{result.final_translation_error_m:.2e}",
+        f"{result.final_rotation_error_deg:.2e}",
+        f"{result.path_length_m:.4f}",
+        f"{result.max_line_deviation_m:.4f}",
+        shift,
+        waypoints,
+        f"{result.median_iteration_us:.1f}",
+    ]
+    return "| " + " | ".join(cells) + " |"
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .plots import compare_paths, save_figures
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results: dict[tuple[str, Optional[str]], SimulationResult] = {}
+    folders: dict[tuple[str, Optional[str]], str] = {}
+    jobs: list[tuple[str, Optional[str]]] = [(name, None) for name in builtin_scenarios()]
+    for _, members in _COMPARISONS:
+        for name, method, _ in members:
+            if (name, method) not in jobs:
+                jobs.append((name, method))
+    progress = _progress_wanted(args.quiet)
+    for name, method in jobs:
+        scenario = load_scenario(builtin_scenario_path(name))
+        if method is not None:
+            scenario = with_method(scenario, method)
+        folder = scenario.name
+        started = time.perf_counter()
+        result = simulate(scenario, progress=progress)
+        result.save(out / folder)
+        save_figures(result, out / folder)
+        results[(name, method)] = result
+        folders[(name, method)] = folder
+        if not args.quiet:
+            print(
+                f"{scenario.name}: {result.status} after {result.iterations} iterations "
+                f"({time.perf_counter() - started:.1f} s) -> {out / folder}/"
+            )
+    figures = []
+    for filename, members in _COMPARISONS:
+        runs = [results[(name, method)] for name, method, _ in members]
+        labels = [label for _, _, label in members]
+        figures.append(compare_paths(runs, labels, out / filename))
+    header = (
+        "| run | method | status | iterations | final translation error (m) | "
+        "final rotation error (deg) | path length (m) | max line deviation (m) | "
+        "shift true / first / final | waypoints reached, max path deviation | "
+        "median law time (µs) |"
+    )
+    lines = [
+        "# fsvs: the paper's experiments, reproduced",
+        "",
+        "Every built-in scenario (`fsvs list`) run by `fsvs reproduce`, plus the IBVS runs",
+        "on the same starts that the comparison figures need (`<scenario>--ibvs`).",
+        "Poses are errors of the final camera pose in the desired camera frame; path",
+        "metrics use the camera centre in the desired camera frame.",
+        "",
+        header,
+        "|" + "---|" * 11,
+    ]
+    for key, result in results.items():
+        lines.append(_report_row(result, folders[key]))
+    lines += ["", "## Comparison figures", ""]
+    for (filename, members), path in zip(_COMPARISONS, figures):
+        title = " vs ".join(label for _, _, label in members)
+        lines.append(f"- [{filename}]({path.name}): {title}")
+    (out / "REPORT.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    if not args.quiet:
+        print(f"report: {out / 'REPORT.md'}")
+        print(f"comparisons: {', '.join(str(p) for p in figures)}")
+    paper_runs = [results[(name, None)] for name in builtin_scenarios()]
+    return 0 if all(r.converged for r in paper_runs) else 1
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    for name in builtin_scenarios():
+        scenario = load_scenario(builtin_scenario_path(name))
+        print(f"{name:40s} {scenario.method}")
+    return 0
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    path = builtin_scenario_path(args.name)
+    sys.stdout.write(path.read_text(encoding="utf-8"))
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="fsvs",
+        description="Frequency-domain visual servoing on planar contours: simulated runs.",
+    )
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+    commands.required = True
+
+    run = commands.add_parser("run", help="run a scenario file")
+    run.add_argument("file", metavar="FILE", help="scenario TOML file")
+    run.add_argument("--out", metavar="DIR", help="output folder (default: out/<scenario name>)")
+    run.add_argument("--no-plots", action="store_true", help="do not write the PNG figures")
+    run.add_argument("--quiet", action="store_true", help="print nothing on success")
+    run.set_defaults(handler=_cmd_run)
+
+    demo = commands.add_parser("demo", help=f"run the built-in {DEMO_SCENARIO} scenario")
+    demo.add_argument("--out", metavar="DIR", default="fsvs-demo", help="default: fsvs-demo")
+    demo.set_defaults(handler=_cmd_demo)
+
+    reproduce = commands.add_parser(
+        "reproduce", help="run every built-in paper experiment, comparisons and REPORT.md"
+    )
+    reproduce.add_argument(
+        "--out", metavar="DIR", default="fsvs-reproduce", help="default: fsvs-reproduce"
+    )
+    reproduce.add_argument("--quiet", action="store_true", help="print nothing on success")
+    reproduce.set_defaults(handler=_cmd_reproduce)
+
+    listing = commands.add_parser("list", help="list the built-in scenarios")
+    listing.set_defaults(handler=_cmd_list)
+
+    show = commands.add_parser("show", help="print a built-in scenario file")
+    show.add_argument("name", metavar="NAME", help="built-in scenario name (see 'fsvs list')")
+    show.set_defaults(handler=_cmd_show)
+    return parser
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Entry point of the ``fsvs`` console script; returns the exit code."""
+    parser = _parser()
+    try:
+        args = parser.parse_args(list(argv) if argv is not None else None)
+    except SystemExit as stop:  # argparse: --help (0) or a usage error (2)
+        return int(stop.code) if isinstance(stop.code, int) else 2
+    try:
+        code: int = args.handler(args)
+    except ScenarioError as err:
+        return _error(str(err))
+    except OSError as err:
+        where = err.filename if err.filename else "output"
+        return _error(f"{where}: {err.strerror or err}")
+    return code
