@@ -2,7 +2,7 @@
 
 use fsvs_core::{contour, descriptors};
 use num_complex::Complex64;
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1};
+use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
 use crate::convert::{points, points_to_py, vec_to_py};
@@ -28,9 +28,9 @@ pub fn fourier_descriptors<'py>(
 #[pyfunction]
 pub fn inverse_fourier_descriptors<'py>(
     py: Python<'py>,
-    descriptors_: PyArrayLike1<'py, Complex64, AllowTypeChange>,
+    descriptors_: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let d: Vec<Complex64> = descriptors_.as_array().iter().copied().collect();
+    let d = crate::convert::complex_vector(descriptors_, "descriptors")?;
     let p = py
         .detach(|| descriptors::inverse_fourier_descriptors(&d))
         .py_err()?;
@@ -43,16 +43,17 @@ pub fn inverse_fourier_descriptors<'py>(
 pub fn resample_contour<'py>(
     py: Python<'py>,
     points_: &Bound<'py, PyAny>,
-    n: i64,
+    n: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    if n < contour::MIN_POINTS as i64 {
+    let n = crate::convert::count(n, "n", ContourError::new_err)?;
+    if n < contour::MIN_POINTS {
         return Err(ContourError::new_err(format!(
             "n must be at least {} points, got {n}",
             contour::MIN_POINTS
         )));
     }
     let p = points(points_, "points")?;
-    let out = py.detach(|| contour::resample(&p, n as usize)).py_err()?;
+    let out = py.detach(|| contour::resample(&p, n)).py_err()?;
     points_to_py(py, &out)
 }
 

@@ -9,7 +9,7 @@ use fsvs_core::Point2;
 use nalgebra::{Matrix3, Matrix4};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyFloat;
+use pyo3::types::{PyBool, PyFloat};
 
 use crate::errors::{ContourError, GeometryError, InteractionError, LawError, MapPyErr};
 
@@ -84,6 +84,11 @@ pub fn points3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 3]>> {
 
 /// A scalar or `(N,)` depth (metres; the core checks the values and the length).
 pub fn depths(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Depths> {
+    if obj.is_instance_of::<PyBool>() {
+        return Err(InteractionError::new_err(format!(
+            "{name}: expected a number of metres or an (N,) array, got a bool"
+        )));
+    }
     if obj.is_instance_of::<PyFloat>() || obj.extract::<i64>().is_ok() {
         let z: f64 = obj.extract().map_err(|e| {
             InteractionError::new_err(format!("{name}: expected a number of metres ({e})"))
@@ -165,11 +170,93 @@ pub fn poses(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Matrix4<f64>>> 
     }
 }
 
-/// An optional DOF list such as `["tx", "ty", "tz", "rx", "rz"]` (None = all six).
-pub fn dof(names: Option<Vec<String>>) -> PyResult<DofMask> {
-    match names {
+/// A non-negative integer count (e.g. `n`, `frequencies`) as `usize`, with a
+/// `ValueError` subclass (made by `err`) naming the argument otherwise.
+pub fn count(obj: &Bound<'_, PyAny>, name: &str, err: fn(String) -> PyErr) -> PyResult<usize> {
+    if obj.is_instance_of::<PyBool>() {
+        return Err(err(format!("{name} must be an integer, got a bool")));
+    }
+    let v: i128 = obj
+        .extract()
+        .map_err(|_| err(format!("{name} must be an integer, got {}", describe(obj))))?;
+    usize::try_from(v).map_err(|_| err(format!("{name} must be a non-negative integer, got {v}")))
+}
+
+/// An optional count (None stays None).
+pub fn opt_count(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    err: fn(String) -> PyErr,
+) -> PyResult<Option<usize>> {
+    match obj {
+        None => Ok(None),
+        Some(o) if o.is_none() => Ok(None),
+        Some(o) => count(o, name, err).map(Some),
+    }
+}
+
+fn describe(obj: &Bound<'_, PyAny>) -> String {
+    match obj.repr() {
+        Ok(r) => {
+            let s = r.to_string();
+            if s.len() > 60 {
+                format!(
+                    "{}...",
+                    &s[..s.char_indices().nth(57).map_or(s.len(), |(i, _)| i)]
+                )
+            } else {
+                s
+            }
+        }
+        Err(_) => "an object".to_string(),
+    }
+}
+
+/// A list of DOF names from a Python sequence of str (None = all six).
+pub fn dof_list(obj: Option<&Bound<'_, PyAny>>) -> PyResult<DofMask> {
+    match obj {
         None => Ok(DofMask::all()),
-        Some(n) => DofMask::from_names(&n).py_err(),
+        Some(o) if o.is_none() => Ok(DofMask::all()),
+        Some(o) => {
+            if o.is_instance_of::<pyo3::types::PyString>() {
+                return Err(InteractionError::new_err(format!(
+                    "dof must be a list of names such as [\"tx\", \"ty\", \"tz\", \"rx\", \"rz\"], got the string {}",
+                    describe(o)
+                )));
+            }
+            let names: Vec<String> = o.extract().map_err(|_| {
+                InteractionError::new_err(format!(
+                    "dof must be a list of names from tx, ty, tz, rx, ry, rz, got {}",
+                    describe(o)
+                ))
+            })?;
+            DofMask::from_names(&names).py_err()
+        }
+    }
+}
+
+/// A 1-D complex128 array (descriptors).
+pub fn complex_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<num_complex::Complex64>> {
+    let arr = obj
+        .extract::<numpy::PyArrayLike1<'_, num_complex::Complex64, AllowTypeChange>>()
+        .map_err(|_| {
+            ContourError::new_err(format!(
+                "{name}: expected a 1-D array of complex numbers of shape (N,), got {}",
+                describe(obj)
+            ))
+        })?;
+    Ok(arr.as_array().iter().copied().collect())
+}
+
+/// A real 2-D matrix of any shape.
+pub fn matrix(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<nalgebra::DMatrix<f64>> {
+    let (shape, data) = as_f64(obj, name, "(R, C)", interaction_err)?;
+    match shape.as_slice() {
+        [r, c] => Ok(nalgebra::DMatrix::from_row_slice(*r, *c, &data)),
+        _ => Err(InteractionError::new_err(format!(
+            "{name}: expected a 2-D matrix, got shape {}",
+            fmt_shape(&shape)
+        ))),
     }
 }
 

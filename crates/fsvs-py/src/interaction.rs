@@ -1,8 +1,7 @@
 //! Bindings: the point interaction matrix and the pseudo-inverse.
 
 use fsvs_core::interaction as core;
-use nalgebra::DMatrix;
-use numpy::{AllowTypeChange, PyArray2, PyArrayLike2, PyUntypedArrayMethods};
+use numpy::PyArray2;
 use pyo3::prelude::*;
 
 use crate::convert::{depths, matrix_to_py, points};
@@ -31,12 +30,10 @@ pub fn interaction_matrix<'py>(
 #[pyo3(signature = (matrix, rcond = 1e-6))]
 pub fn pseudo_inverse<'py>(
     py: Python<'py>,
-    matrix: PyArrayLike2<'py, f64, AllowTypeChange>,
+    matrix: &Bound<'py, PyAny>,
     rcond: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let shape = matrix.shape().to_vec();
-    let a = matrix.as_array();
-    let m = DMatrix::from_fn(shape[0], shape[1], |i, j| a[(i, j)]);
+    let m = crate::convert::matrix(matrix, "matrix")?;
     let p = py.detach(|| core::pseudo_inverse(&m, rcond)).py_err()?;
     matrix_to_py(py, &p)
 }

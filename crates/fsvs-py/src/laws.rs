@@ -11,7 +11,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
 use crate::convert::{depths, points, points_to_py, vec_to_py};
-use crate::errors::MapPyErr;
+use crate::errors::{LawError, MapPyErr};
 
 fn opt_depth(d: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Depths>> {
     d.map(|d| depths(d, "depth")).transpose()
@@ -38,13 +38,13 @@ impl Ibvs {
         depth: &Bound<'_, PyAny>,
         gain: f64,
         interaction: &str,
-        dof: Option<Vec<String>>,
+        dof: Option<&Bound<'_, PyAny>>,
         rcond: f64,
     ) -> PyResult<Self> {
         let mode: InteractionMode = interaction.parse().py_err()?;
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
-        let mask = crate::convert::dof(dof)?;
+        let mask = crate::convert::dof_list(dof)?;
         Ok(Self {
             inner: core::Ibvs::new(&d, z, gain, mode, mask, rcond).py_err()?,
         })
@@ -112,10 +112,10 @@ impl FourierIbvs {
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
         gain: f64,
-        frequencies: Option<usize>,
+        frequencies: Option<&Bound<'_, PyAny>>,
         weights: Option<&Bound<'_, PyAny>>,
         interaction: &str,
-        dof: Option<Vec<String>>,
+        dof: Option<&Bound<'_, PyAny>>,
         rcond: f64,
     ) -> PyResult<Self> {
         let mode: InteractionMode = interaction.parse().py_err()?;
@@ -124,7 +124,8 @@ impl FourierIbvs {
         let w = weights
             .map(|w| crate::convert::weights(w, "weights"))
             .transpose()?;
-        let mask = crate::convert::dof(dof)?;
+        let mask = crate::convert::dof_list(dof)?;
+        let frequencies = crate::convert::opt_count(frequencies, "frequencies", LawError::new_err)?;
         Ok(Self {
             inner: core::FourierIbvs::new(
                 &d,
@@ -212,7 +213,7 @@ impl CorrespondenceFreeIbvs {
         gain: f64,
         shift_method: &str,
         interaction: &str,
-        dof: Option<Vec<String>>,
+        dof: Option<&Bound<'_, PyAny>>,
         subsample: bool,
         rcond: f64,
     ) -> PyResult<Self> {
@@ -220,7 +221,7 @@ impl CorrespondenceFreeIbvs {
         let m: ShiftMethod = shift_method.parse().py_err()?;
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
-        let mask = crate::convert::dof(dof)?;
+        let mask = crate::convert::dof_list(dof)?;
         Ok(Self {
             inner: core::CorrespondenceFreeIbvs::new(&d, z, gain, m, mode, mask, subsample, rcond)
                 .py_err()?,

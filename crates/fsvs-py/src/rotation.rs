@@ -88,12 +88,19 @@ pub fn estimate_rotation(
     desired: &Bound<'_, PyAny>,
     axes: &str,
     model: &str,
-    frequencies: Option<usize>,
-    max_iterations: usize,
+    frequencies: Option<&Bound<'_, PyAny>>,
+    max_iterations: i128,
     tolerance_deg: f64,
     initial: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<RotationEstimate> {
     let ax: Axes = axes.parse().py_err()?;
+    let frequencies =
+        crate::convert::opt_count(frequencies, "frequencies", RotationError::new_err)?;
+    let max_iterations = usize::try_from(max_iterations).map_err(|_| {
+        RotationError::new_err(format!(
+            "max_iterations must be a positive integer, got {max_iterations}"
+        ))
+    })?;
     let model = RotationModel::parse(model, ax).py_err()?;
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
@@ -121,10 +128,12 @@ pub fn taylor_warp<'py>(
     py: Python<'py>,
     points: &Bound<'py, PyAny>,
     theta_u: &Bound<'py, PyAny>,
-    order: usize,
+    order: i128,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let p = crate::convert::points(points, "points")?;
     let w = Vector3::from(vector::<3>(theta_u, "theta_u")?);
+    let order = usize::try_from(order)
+        .map_err(|_| RotationError::new_err(format!("order must be 1 or 2, got {order}")))?;
     let out = core::taylor_warp(&p, &w, order).py_err()?;
     points_to_py(py, &out)
 }

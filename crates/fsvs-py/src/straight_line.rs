@@ -6,7 +6,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
 use crate::convert::{depths, matrix_to_py, points, vec_to_py};
-use crate::errors::MapPyErr;
+use crate::errors::{LawError, MapPyErr};
 
 /// Straight Cartesian paths by decoupling rotation and translation (paper §3.2).
 ///
@@ -33,15 +33,16 @@ impl StraightLineServo {
         depth: &Bound<'_, PyAny>,
         gain: f64,
         rotation_gain: Option<f64>,
-        dof: Option<Vec<String>>,
+        dof: Option<&Bound<'_, PyAny>>,
         estimator: &str,
         shift_method: Option<&str>,
-        frequencies: Option<usize>,
+        frequencies: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
-        let mask = crate::convert::dof(dof)?;
+        let mask = crate::convert::dof_list(dof)?;
         let source = RotationSource::parse(estimator, &mask).py_err()?;
+        let frequencies = crate::convert::opt_count(frequencies, "frequencies", LawError::new_err)?;
         let sm = shift_method
             .map(|s| s.parse::<ShiftMethod>())
             .transpose()
