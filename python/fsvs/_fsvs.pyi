@@ -13,7 +13,8 @@ Conventions (see ``docs/conventions.md``):
 * Every invalid input raises a subclass of ``ValueError``.
 """
 
-from typing import Optional, Sequence, Union
+from typing import Optional, Sequence, Union, final
+
 
 import numpy as np
 import numpy.typing as npt
@@ -22,6 +23,49 @@ _Array = npt.ArrayLike
 _F64 = npt.NDArray[np.float64]
 _C128 = npt.NDArray[np.complex128]
 _Depth = Union[float, npt.ArrayLike]
+
+__all__ = [
+    "CameraError",
+    "CameraIntrinsics",
+    "ContourError",
+    "CorrespondenceFreeIBVS",
+    "FourierIBVS",
+    "FsvsError",
+    "GeometryError",
+    "IBVS",
+    "InteractionError",
+    "LawError",
+    "PathError",
+    "PathFollowingServo",
+    "RotationError",
+    "RotationEstimate",
+    "ShiftError",
+    "ShiftEstimate",
+    "StraightLineServo",
+    "__version__",
+    "contour_area",
+    "contour_centroid",
+    "estimate_homography",
+    "estimate_rotation",
+    "estimate_shift",
+    "fourier_descriptors",
+    "fractional_shift",
+    "interaction_matrix",
+    "inverse_fourier_descriptors",
+    "matrix_to_pose",
+    "orient_contour",
+    "pose_to_matrix",
+    "project_points",
+    "pseudo_inverse",
+    "resample_contour",
+    "se3_exp",
+    "se3_log",
+    "shift_scores",
+    "so3_exp",
+    "so3_log",
+    "taylor_warp",
+    "warp_rotation",
+]
 
 __version__: str
 
@@ -54,6 +98,7 @@ class PathError(FsvsError):
 
 # --- camera -----------------------------------------------------------------
 
+@final
 class CameraIntrinsics:
     """Pinhole intrinsics: u = fx*x + cx, v = fy*y + cy (pixels)."""
 
@@ -61,7 +106,7 @@ class CameraIntrinsics:
     fy: float
     cx: float
     cy: float
-    def __init__(self, fx: float, fy: float, cx: float, cy: float) -> None: ...
+    def __new__(cls, fx: float, fy: float, cx: float, cy: float) -> CameraIntrinsics: ...
     def pixels_to_normalized(self, pixels: _Array) -> _F64: ...
     def normalized_to_pixels(self, points: _Array) -> _F64: ...
     def __repr__(self) -> str: ...
@@ -78,6 +123,7 @@ def fractional_shift(points: _Array, delta: float) -> _F64: ...
 
 # --- shift search ----------------------------------------------------------------
 
+@final
 class ShiftEstimate:
     shift: int
     offset: float
@@ -114,6 +160,7 @@ def pseudo_inverse(matrix: _Array, rcond: float = 1e-6) -> _F64: ...
 
 # --- rotation estimation -----------------------------------------------------
 
+@final
 class RotationEstimate:
     matrix: _F64
     angles_deg: _F64
@@ -127,7 +174,7 @@ def estimate_rotation(
     current: _Array,
     desired: _Array,
     axes: str = "xy",
-    model: str = "rotation",
+    model: str = "general",
     frequencies: Optional[int] = None,
     max_iterations: int = 50,
     tolerance_deg: float = 1e-7,
@@ -137,29 +184,31 @@ def taylor_warp(points: _Array, theta_u: _Array, order: int = 1) -> _F64: ...
 
 # --- control laws ------------------------------------------------------------
 
+@final
 class IBVS:
     gain: float
     n_points: int
-    def __init__(
-        self,
+    def __new__(
+        cls,
         desired: _Array,
         depth: _Depth,
         gain: float = 0.5,
         interaction: str = "desired",
         dof: Optional[Sequence[str]] = None,
         rcond: float = 1e-6,
-    ) -> None: ...
+    ) -> IBVS: ...
     def velocity(self, current: _Array, depth: Optional[_Depth] = None) -> _F64: ...
     @property
     def error(self) -> _F64: ...
     @property
     def error_rms(self) -> float: ...
 
+@final
 class FourierIBVS:
     gain: float
     n_points: int
-    def __init__(
-        self,
+    def __new__(
+        cls,
         desired: _Array,
         depth: _Depth,
         gain: float = 0.5,
@@ -168,7 +217,7 @@ class FourierIBVS:
         interaction: str = "desired",
         dof: Optional[Sequence[str]] = None,
         rcond: float = 1e-6,
-    ) -> None: ...
+    ) -> FourierIBVS: ...
     def velocity(self, current: _Array, depth: Optional[_Depth] = None) -> _F64: ...
     def set_weights(self, weights: Optional[_Array]) -> None: ...
     @property
@@ -176,11 +225,12 @@ class FourierIBVS:
     @property
     def error_rms(self) -> float: ...
 
+@final
 class CorrespondenceFreeIBVS:
     gain: float
     n_points: int
-    def __init__(
-        self,
+    def __new__(
+        cls,
         desired: _Array,
         depth: _Depth,
         gain: float = 0.5,
@@ -189,7 +239,7 @@ class CorrespondenceFreeIBVS:
         dof: Optional[Sequence[str]] = None,
         subsample: bool = False,
         rcond: float = 1e-6,
-    ) -> None: ...
+    ) -> CorrespondenceFreeIBVS: ...
     def velocity(self, current: _Array, depth: Optional[_Depth] = None) -> _F64: ...
     @property
     def shift(self) -> int: ...
@@ -202,12 +252,13 @@ class CorrespondenceFreeIBVS:
     @property
     def error_rms(self) -> float: ...
 
+@final
 class StraightLineServo:
     gain: float
     rotation_gain: float
     n_points: int
-    def __init__(
-        self,
+    def __new__(
+        cls,
         desired: _Array,
         depth: _Depth,
         gain: float = 0.5,
@@ -216,7 +267,7 @@ class StraightLineServo:
         estimator: str = "auto",
         shift_method: Optional[str] = None,
         frequencies: Optional[int] = None,
-    ) -> None: ...
+    ) -> StraightLineServo: ...
     def velocity(self, current: _Array) -> _F64: ...
     @property
     def rotation(self) -> _F64: ...
@@ -225,13 +276,16 @@ class StraightLineServo:
     @property
     def shift(self) -> int: ...
     @property
+    def estimator(self) -> str: ...
+    @property
     def error_rms(self) -> float: ...
 
+@final
 class PathFollowingServo:
     gain: float
     n_points: int
-    def __init__(
-        self,
+    def __new__(
+        cls,
         desired: _Array,
         depth: _Depth,
         waypoints: _Array,
@@ -241,7 +295,7 @@ class PathFollowingServo:
         regularization: float = 1e-8,
         weight_bounds: Optional[tuple[float, float]] = None,
         rcond: float = 1e-6,
-    ) -> None: ...
+    ) -> PathFollowingServo: ...
     def velocity(self, current: _Array, cdMc: _Array) -> _F64: ...
     def weight_matrix(self, current: _Array) -> _F64: ...
     @property

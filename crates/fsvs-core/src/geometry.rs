@@ -11,6 +11,10 @@ use thiserror::Error;
 
 use crate::Point2;
 
+/// Largest rotation-vector norm accepted (radians): beyond it θ mod 2π has no
+/// significant digits left.
+pub const MAX_ANGLE: f64 = 1e6;
+
 /// Tolerance on orthonormality of a rotation (‖RᵀR − I‖∞) and on the last row of a pose.
 pub const ROTATION_TOLERANCE: f64 = 1e-6;
 
@@ -48,6 +52,18 @@ pub enum GeometryError {
         index: usize,
         /// Its depth.
         depth: f64,
+    },
+    /// A rotation vector too large to mean anything.
+    #[error(
+        "{name}: the rotation angle {value:e} rad is too large; expected |theta| <= {max:e} rad"
+    )]
+    AngleTooLarge {
+        /// Argument name.
+        name: &'static str,
+        /// The angle.
+        value: f64,
+        /// The bound.
+        max: f64,
     },
     /// Too few or degenerate correspondences for a homography.
     #[error("homography: {0}")]
@@ -179,6 +195,22 @@ pub fn inverse_rigid(m: &Matrix4<f64>) -> Matrix4<f64> {
     compose(&rt, &(-(rt * t)))
 }
 
+/// Checks that a rotation vector (radians) is finite and at most [`MAX_ANGLE`].
+pub fn check_rotation_vector(w: &Vector3<f64>, name: &'static str) -> Result<(), GeometryError> {
+    if w.iter().any(|v| !v.is_finite()) {
+        return Err(GeometryError::NonFinite { name });
+    }
+    let value = w.norm();
+    if !(value <= MAX_ANGLE) {
+        return Err(GeometryError::AngleTooLarge {
+            name,
+            value,
+            max: MAX_ANGLE,
+        });
+    }
+    Ok(())
+}
+
 /// Checks that `r` is finite, orthonormal to [`ROTATION_TOLERANCE`] and has det +1.
 pub fn check_rotation(r: &Matrix3<f64>, name: &'static str) -> Result<(), GeometryError> {
     if r.iter().any(|v| !v.is_finite()) {
@@ -211,6 +243,7 @@ pub fn pose_to_matrix(pose: &[f64; 6]) -> Result<Matrix4<f64>, GeometryError> {
         return Err(GeometryError::NonFinite { name: "pose" });
     }
     let w = Vector3::new(pose[3], pose[4], pose[5]) * std::f64::consts::PI / 180.0;
+    check_rotation_vector(&w, "pose")?;
     Ok(compose(
         &so3_exp(&w),
         &Vector3::new(pose[0], pose[1], pose[2]),
@@ -262,6 +295,10 @@ pub fn project_points(
 /// If `P_d = R·P_c` for every point (pure rotation between the views), this maps
 /// the current view to the desired one. Errors if a warped point gets `Z ≤ 1e-12`.
 pub fn warp_rotation(points: &[Point2], r: &Matrix3<f64>) -> Result<Vec<Point2>, GeometryError> {
+    if points.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(GeometryError::NonFinite { name: "points" });
+    }
+    check_rotation(r, "rotation")?;
     let mut out = vec![[0.0; 2]; points.len()];
     warp_rotation_into(points, r, &mut out)?;
     Ok(out)
@@ -323,13 +360,10 @@ pub fn estimate_homography(
             "needs at least 4 correspondences, got {n}"
         )));
     }
-    if current
-        .iter()
-        .chain(desired)
-        .flatten()
-        .any(|v| !v.is_finite())
-    {
-        return Err(GeometryError::NonFinite { name: "points" });
+    for (name, pts) in [("current", current), ("desired", desired)] {
+        if pts.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(GeometryError::NonFinite { name });
+        }
     }
     let tc = normalization(current);
     let td = normalization(desired);

@@ -112,7 +112,8 @@ impl Depths {
 }
 
 fn check_depth(index: usize, value: f64) -> Result<(), InteractionError> {
-    if value.is_finite() && value > 0.0 {
+    // 1/Z must be finite too (a subnormal depth would give an infinite row).
+    if value.is_finite() && value > 0.0 && (1.0 / value).is_finite() {
         Ok(())
     } else {
         Err(InteractionError::BadDepth { index, value })

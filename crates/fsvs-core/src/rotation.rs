@@ -35,7 +35,7 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use num_complex::Complex64;
 use thiserror::Error;
 
-use crate::contour::{check_points, check_same_length, ContourError};
+use crate::contour::{check_same_length, ContourError};
 use crate::descriptors::{to_complex, FftPair};
 use crate::geometry::{check_rotation, so3_exp, so3_log, warp_rotation_into, GeometryError};
 use crate::laws::lowest_frequencies;
@@ -224,7 +224,7 @@ pub struct RotationEstimator {
 impl RotationEstimator {
     /// Prepares an estimator for `desired` (finite, `N ≥ 8`).
     pub fn new(desired: &[Point2]) -> Result<Self, RotationError> {
-        check_points(desired, "desired")?;
+        crate::contour::validate(desired, "desired")?;
         let n = desired.len();
         let mut fft = FftPair::new(n);
         let mut desired_spec = vec![Complex64::new(0.0, 0.0); n];
@@ -247,6 +247,11 @@ impl RotationEstimator {
     /// The desired contour.
     pub fn desired(&self) -> &[Point2] {
         &self.desired
+    }
+
+    /// Checks a frequency count for this contour length (the K lowest nonzero |k|).
+    pub fn check_frequencies(&mut self, k: Option<usize>) -> Result<(), RotationError> {
+        self.select(k, false)
     }
 
     fn select(&mut self, k: Option<usize>, keep_dc: bool) -> Result<(), RotationError> {
@@ -284,7 +289,7 @@ impl RotationEstimator {
         opts: &RotationOptions,
     ) -> Result<RotationEstimate, RotationError> {
         check_same_length(current, "current", &self.desired, "desired")?;
-        check_points(current, "current")?;
+        crate::contour::validate(current, "current")?;
         if opts.max_iterations < 1 {
             return Err(RotationError::BadSetting {
                 name: "max_iterations",
@@ -529,9 +534,10 @@ pub fn taylor_warp(
             value: order as f64,
         });
     }
-    if theta_u.iter().any(|v| !v.is_finite()) {
+    crate::geometry::check_rotation_vector(theta_u, "theta_u")?;
+    if points.iter().flatten().any(|v| !v.is_finite()) {
         return Err(RotationError::Geometry(GeometryError::NonFinite {
-            name: "theta_u",
+            name: "points",
         }));
     }
     let w = crate::geometry::skew(theta_u);

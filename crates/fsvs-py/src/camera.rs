@@ -4,7 +4,7 @@ use fsvs_core::camera::CameraIntrinsics as Core;
 use numpy::PyArray2;
 use pyo3::prelude::*;
 
-use crate::convert::{points, points_to_py};
+use crate::convert::points_to_py;
 use crate::errors::MapPyErr;
 
 /// Pinhole intrinsics (pixels): ``u = fx*x + cx``, ``v = fy*y + cy``.
@@ -58,7 +58,7 @@ impl CameraIntrinsics {
         py: Python<'py>,
         pixels: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let p = points(pixels, "pixels")?;
+        let p = crate::convert::points(pixels, "pixels")?;
         let out = self.inner.pixels_to_normalized(&p).py_err()?;
         points_to_py(py, &out)
     }
@@ -67,9 +67,9 @@ impl CameraIntrinsics {
     fn normalized_to_pixels<'py>(
         &self,
         py: Python<'py>,
-        points_: &Bound<'py, PyAny>,
+        points: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let p = points(points_, "points")?;
+        let p = crate::convert::points(points, "points")?;
         let out = self.inner.normalized_to_pixels(&p).py_err()?;
         points_to_py(py, &out)
     }

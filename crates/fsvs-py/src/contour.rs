@@ -5,7 +5,7 @@ use num_complex::Complex64;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
-use crate::convert::{points, points_to_py, vec_to_py};
+use crate::convert::{points_to_py, vec_to_py};
 use crate::errors::{ContourError, MapPyErr};
 
 /// Fourier descriptors ``Z_k = sum_n (x_n + i y_n) exp(-2 pi i k n / N)``.
@@ -15,9 +15,9 @@ use crate::errors::{ContourError, MapPyErr};
 #[pyfunction]
 pub fn fourier_descriptors<'py>(
     py: Python<'py>,
-    points_: &Bound<'py, PyAny>,
+    points: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
-    let p = points(points_, "points")?;
+    let p = crate::convert::points(points, "points")?;
     let d = py
         .detach(|| descriptors::fourier_descriptors(&p))
         .py_err()?;
@@ -28,9 +28,9 @@ pub fn fourier_descriptors<'py>(
 #[pyfunction]
 pub fn inverse_fourier_descriptors<'py>(
     py: Python<'py>,
-    descriptors_: &Bound<'py, PyAny>,
+    descriptors: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let d = crate::convert::complex_vector(descriptors_, "descriptors")?;
+    let d = crate::convert::complex_vector(descriptors, "descriptors")?;
     let p = py
         .detach(|| descriptors::inverse_fourier_descriptors(&d))
         .py_err()?;
@@ -42,7 +42,7 @@ pub fn inverse_fourier_descriptors<'py>(
 #[pyfunction]
 pub fn resample_contour<'py>(
     py: Python<'py>,
-    points_: &Bound<'py, PyAny>,
+    points: &Bound<'py, PyAny>,
     n: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let n = crate::convert::count(n, "n", ContourError::new_err)?;
@@ -52,7 +52,7 @@ pub fn resample_contour<'py>(
             contour::MIN_POINTS
         )));
     }
-    let p = points(points_, "points")?;
+    let p = crate::convert::points(points, "points")?;
     let out = py.detach(|| contour::resample(&p, n)).py_err()?;
     points_to_py(py, &out)
 }
@@ -60,8 +60,8 @@ pub fn resample_contour<'py>(
 /// Signed shoelace area ``A = 1/2 sum (x_n y_{n+1} - x_{n+1} y_n)`` (units of the
 /// coordinates squared); positive is the canonical orientation. Validates the contour.
 #[pyfunction]
-pub fn contour_area(points_: &Bound<'_, PyAny>) -> PyResult<f64> {
-    let p = points(points_, "points")?;
+pub fn contour_area(points: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let p = crate::convert::points(points, "points")?;
     contour::validate(&p, "points").py_err()
 }
 
@@ -69,9 +69,9 @@ pub fn contour_area(points_: &Bound<'_, PyAny>) -> PyResult<f64> {
 #[pyfunction]
 pub fn contour_centroid<'py>(
     py: Python<'py>,
-    points_: &Bound<'py, PyAny>,
+    points: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let p = points(points_, "points")?;
+    let p = crate::convert::points(points, "points")?;
     let c = contour::centroid(&p).py_err()?;
     Ok(vec_to_py(py, &c))
 }
@@ -81,9 +81,9 @@ pub fn contour_centroid<'py>(
 #[pyfunction]
 pub fn orient_contour<'py>(
     py: Python<'py>,
-    points_: &Bound<'py, PyAny>,
+    points: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let p = points(points_, "points")?;
+    let p = crate::convert::points(points, "points")?;
     let out = contour::orient(&p).py_err()?;
     points_to_py(py, &out)
 }
@@ -94,10 +94,10 @@ pub fn orient_contour<'py>(
 #[pyfunction]
 pub fn fractional_shift<'py>(
     py: Python<'py>,
-    points_: &Bound<'py, PyAny>,
+    points: &Bound<'py, PyAny>,
     delta: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let p = points(points_, "points")?;
+    let p = crate::convert::points(points, "points")?;
     let out = py
         .detach(|| descriptors::fractional_shift(&p, delta))
         .py_err()?;

@@ -22,6 +22,7 @@ pub fn se3_exp<'py>(
     if t.iter().any(|v| !v.is_finite()) {
         return Err(GeometryError::new_err("twist contains a non-finite value"));
     }
+    core::check_rotation_vector(&Vector3::new(t[3], t[4], t[5]), "twist").py_err()?;
     matrix_to_py(py, &core::se3_exp(&t))
 }
 
@@ -43,11 +44,7 @@ pub fn so3_exp<'py>(
     theta_u: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let w = vector::<3>(theta_u, "theta_u")?;
-    if w.iter().any(|v| !v.is_finite()) {
-        return Err(GeometryError::new_err(
-            "theta_u contains a non-finite value",
-        ));
-    }
+    core::check_rotation_vector(&Vector3::from(w), "theta_u").py_err()?;
     matrix_to_py(py, &core::so3_exp(&Vector3::from(w)))
 }
 
@@ -95,10 +92,10 @@ type Projection<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
 pub fn project_points<'py>(
     py: Python<'py>,
     cMo: &Bound<'py, PyAny>,
-    points_: &Bound<'py, PyAny>,
+    points: &Bound<'py, PyAny>,
 ) -> PyResult<Projection<'py>> {
     let m = matrix4(cMo, "cMo")?;
-    let p = points3(points_, "points")?;
+    let p = points3(points, "points")?;
     let (xy, z) = py.detach(|| core::project_points(&m, &p)).py_err()?;
     Ok((points_to_py(py, &xy)?, vec_to_py(py, &z)))
 }
@@ -108,10 +105,10 @@ pub fn project_points<'py>(
 #[pyfunction]
 pub fn warp_rotation<'py>(
     py: Python<'py>,
-    points_: &Bound<'py, PyAny>,
+    points: &Bound<'py, PyAny>,
     rotation: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let p = points(points_, "points")?;
+    let p = crate::convert::points(points, "points")?;
     let r = matrix3(rotation, "rotation")?;
     core::check_rotation(&r, "rotation").py_err()?;
     let out = core::warp_rotation(&p, &r).py_err()?;

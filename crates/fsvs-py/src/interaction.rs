@@ -4,7 +4,7 @@ use fsvs_core::interaction as core;
 use numpy::PyArray2;
 use pyo3::prelude::*;
 
-use crate::convert::{depths, matrix_to_py, points};
+use crate::convert::{depths, matrix_to_py};
 use crate::errors::MapPyErr;
 
 /// The stacked point interaction matrix ``L`` ``(2N, 6)``, rows ``x0, y0, x1, y1, ...``:
@@ -16,10 +16,10 @@ use crate::errors::MapPyErr;
 #[pyfunction]
 pub fn interaction_matrix<'py>(
     py: Python<'py>,
-    points_: &Bound<'py, PyAny>,
+    points: &Bound<'py, PyAny>,
     depth: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let p = points(points_, "points")?;
+    let p = crate::convert::points(points, "points")?;
     let z = depths(depth, "depth")?;
     let l = py.detach(|| core::interaction_matrix(&p, &z)).py_err()?;
     matrix_to_py(py, &l)

@@ -105,6 +105,11 @@ pub fn estimate_rotation(
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
     let initial = initial.map(|m| matrix3(m, "initial")).transpose()?;
+    if !(tolerance_deg.is_finite() && tolerance_deg > 0.0) {
+        return Err(RotationError::new_err(format!(
+            "tolerance_deg must be a positive finite angle in degrees, got {tolerance_deg}"
+        )));
+    }
     let opts = RotationOptions {
         axes: ax,
         model,

@@ -148,7 +148,11 @@ impl StraightLineServo {
             rotation_gain,
             dof,
             source,
-            rot: RotationEstimator::new(desired)?,
+            rot: {
+                let mut r = RotationEstimator::new(desired)?;
+                r.check_frequencies(frequencies)?;
+                r
+            },
             rot_opts,
             shift,
             l_t,
