@@ -42,6 +42,8 @@ use crate::laws::lowest_frequencies;
 use crate::Point2;
 
 const MAX_UNKNOWNS: usize = 7;
+/// Largest Gauss–Newton update per iteration (radians).
+const MAX_STEP: f64 = 0.5;
 type Normal = SMatrix<f64, MAX_UNKNOWNS, MAX_UNKNOWNS>;
 type Rhs = SVector<f64, MAX_UNKNOWNS>;
 
@@ -311,6 +313,21 @@ impl RotationEstimator {
         let r0 = opts.initial.unwrap_or_else(Matrix3::identity);
         check_rotation(&r0, "initial")?;
         let mut theta = so3_log(&r0);
+        if opts.initial.is_none() && opts.axes.has(2) {
+            // A global start for the rotation about the optical axis: the argument of
+            // the best complex scale D ≈ α·Z over the kept frequencies (an in-plane
+            // rotation multiplies every descriptor by e^{iθ}). Without it a large
+            // in-plane rotation (≥ 75°) converged to its 180° twin with σ < 0.
+            self.spectra(current, &Matrix3::identity())?;
+            let (mut num, mut den) = (Complex64::new(0.0, 0.0), 0.0);
+            for &k in &self.freq {
+                num += self.desired_spec[k] * self.z_spec[k].conj();
+                den += self.z_spec[k].norm_sqr();
+            }
+            if den > 0.0 && num.norm() > 0.0 {
+                theta.z = num.arg();
+            }
+        }
         let mut history = Vec::new();
         let mut converged = false;
         let mut scale = 1.0;
@@ -323,21 +340,37 @@ impl RotationEstimator {
             }
         }
         let mut iterations = 0;
-        for _ in 0..opts.max_iterations {
+        'outer: for _ in 0..opts.max_iterations {
             iterations += 1;
             self.spectra(current, &so3_exp(&theta))?;
             let jl = crate::geometry::left_jacobian(&theta);
             let x = self
                 .solve(opts, &jl, ab, false)
                 .ok_or(RotationError::Singular)?;
-            let (dtheta, s) = unpack(opts, &x, &mut ab);
+            let (mut dtheta, s) = unpack(opts, &x, &mut ab);
             scale = s;
+            if !dtheta.iter().all(|v| v.is_finite()) {
+                return Err(RotationError::Singular);
+            }
+            // Trust region: at most MAX_STEP per iteration, and halve the step while
+            // the warp would put a point behind the camera.
+            let norm = dtheta.norm();
+            if norm > MAX_STEP {
+                dtheta *= MAX_STEP / norm;
+            }
+            let mut halvings = 0;
+            while warp_rotation_into(current, &so3_exp(&(theta + dtheta)), &mut self.warped)
+                .is_err()
+            {
+                halvings += 1;
+                if halvings > 30 {
+                    break 'outer;
+                }
+                dtheta *= 0.5;
+            }
             theta += dtheta;
             if opts.record_history {
                 history.push(theta);
-            }
-            if !theta.iter().all(|v| v.is_finite()) {
-                return Err(RotationError::Singular);
             }
             if dtheta.norm() < opts.tolerance {
                 converged = true;
