@@ -85,7 +85,7 @@ impl PathFollowingServo {
         matrix_to_py(py, &m)
     }
 
-    /// The weights of the last call ``(2N,)`` (Re, Im per frequency, DFT order).
+    /// The weights of the last call ``(2N,)`` (Re, Im per frequency, in the order of ``FourierIBVS.selected_frequencies``: 0, 1, -1, 2, -2, ...).
     #[getter]
     fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec_to_py(py, self.inner.weights())

@@ -42,6 +42,18 @@ pub enum PathError {
         /// The value.
         value: f64,
     },
+    /// The desired twist toward the current waypoint overflows (found by fuzzing:
+    /// a finite `cdMc` whose translation is near `f64::MAX`).
+    #[error(
+        "the desired twist toward waypoint {waypoint} is not finite: the camera pose cdMc \
+         is too far from it (distance {distance:e} m)"
+    )]
+    NonFiniteTwist {
+        /// Index of the waypoint (the goal is the last).
+        waypoint: usize,
+        /// Distance between the camera centre and the waypoint (m).
+        distance: f64,
+    },
     /// Invalid weight bounds.
     #[error("weight_bounds must be finite with lo <= 1 <= hi, got ({lo}, {hi})")]
     BadBounds {
@@ -285,7 +297,13 @@ impl PathFollowingServo {
                 break;
             }
         }
-        let (v_des, _, _) = self.twist_to(d_m_c, &self.waypoints[self.index]);
+        let (v_des, distance, _) = self.twist_to(d_m_c, &self.waypoints[self.index]);
+        if v_des.iter().any(|x| !x.is_finite()) {
+            return Err(PathError::NonFiniteTwist {
+                waypoint: self.index,
+                distance,
+            });
+        }
         self.v_des = v_des;
         self.solve_weights()?;
         let mut v = [0.0; 6];
@@ -306,74 +324,120 @@ impl PathFollowingServo {
         Ok(v)
     }
 
-    /// `w = 1 + M_Fᵀ(M_F M_Fᵀ + ρI)⁻¹(v_des − M·w₀)` over the free weights, with clamping.
+    /// The weights `w = argmin ‖M·w − v_des‖² + ρ‖w − 1‖²` (within the bounds).
+    ///
+    /// Without bounds: `w = 1 + Mᵀ(MMᵀ + ρI)⁻¹(v_des − M·1)`. With bounds, a
+    /// primal active-set method for this strongly convex box QP: on the free set
+    /// `w_F = 1 + M_Fᵀy`, `y = (M_F M_Fᵀ + ρI)⁻¹(v_des − M_B w_B − M_F·1)`; free
+    /// weights that leave the box are clamped; a clamped weight is released when
+    /// its KKT multiplier has the wrong sign, i.e. when `1 + m_jᵀy` lies strictly
+    /// inside its bound (at the optimum `M·w − v_des = −ρ·y`, so the gradient of
+    /// weight j is `ρ·(w_j − 1 − m_jᵀy)`). `ρ` comes from the full `M`.
     fn solve_weights(&mut self) -> Result<(), PathError> {
         let n2 = self.weights.len();
         self.weights.iter_mut().for_each(|w| *w = 1.0);
         self.free.iter_mut().for_each(|f| *f = true);
         self.bound_active = false;
         let vd = Vector6::from_column_slice(&self.v_des);
-        for _ in 0..50 {
-            // G = M_F M_Fᵀ, r = v_des − M·w (with w = 1 on free, clamped on fixed)
+        let column = |m: &DMatrix<f64>, j: usize| -> Vector6<f64> {
+            let c = m.column(j);
+            Vector6::new(c[0], c[1], c[2], c[3], c[4], c[5])
+        };
+        let mut tr = 0.0;
+        for j in 0..n2 {
+            tr += column(&self.m, j).norm_squared();
+        }
+        if !(tr > 1e-300) || !tr.is_finite() {
+            // e_F = 0 (at the goal): there is no direction to weight; keep w = 1.
+            return Ok(());
+        }
+        let rho = (self.opts.regularization * tr / 6.0).max(1e-15 * tr);
+        let max_iterations = 4 * n2 + 20;
+        for _ in 0..max_iterations {
             let mut g = Matrix6::<f64>::zeros();
             let mut mw = Vector6::<f64>::zeros();
             for j in 0..n2 {
-                let col = self.m.column(j);
-                let cj = Vector6::new(col[0], col[1], col[2], col[3], col[4], col[5]);
-                let wj = if self.free[j] { 1.0 } else { self.weights[j] };
-                mw += cj * wj;
+                let cj = column(&self.m, j);
                 if self.free[j] {
+                    mw += cj;
                     g += cj * cj.transpose();
+                } else {
+                    mw += cj * self.weights[j];
                 }
             }
-            let tr = g.trace();
-            if !(tr > 1e-300) || !tr.is_finite() {
-                // e_F = 0 (at the goal): no direction to weight; keep w.
-                for j in 0..n2 {
-                    if self.free[j] {
-                        self.weights[j] = 1.0;
-                    }
-                }
-                return Ok(());
-            }
-            let rho = self.opts.regularization * tr / 6.0;
-            let mut a = g;
             for i in 0..6 {
-                a[(i, i)] += rho.max(1e-15 * tr);
+                g[(i, i)] += rho;
             }
-            let y = match a.cholesky() {
+            let y = match g.cholesky() {
                 Some(ch) => ch.solve(&(vd - mw)),
                 None => {
-                    let svd = a.svd(true, true);
+                    let svd = g.svd(true, true);
                     svd.solve(&(vd - mw), 1e-15 * tr)
                         .map_err(|_| LawError::NonFinite("weight solve"))?
                 }
             };
-            let mut violated = false;
+            let Some((lo, hi)) = self.opts.weight_bounds else {
+                for j in 0..n2 {
+                    self.weights[j] = 1.0 + column(&self.m, j).dot(&y);
+                }
+                break;
+            };
+            // Step from the current feasible w towards the free-set optimum, stopping
+            // at the first bound (the blocking weight is fixed there): the objective
+            // decreases at every step, so the method cannot cycle.
+            let mut alpha: f64 = 1.0;
+            let mut blocking: Option<usize> = None;
             for j in 0..n2 {
-                if !self.free[j] {
-                    continue;
-                }
-                let col = self.m.column(j);
-                let mut d = 0.0;
-                for i in 0..6 {
-                    d += col[i] * y[i];
-                }
-                let w = 1.0 + d;
-                self.weights[j] = w;
-                if let Some((lo, hi)) = self.opts.weight_bounds {
-                    if w < lo || w > hi {
-                        self.weights[j] = w.clamp(lo, hi);
-                        self.free[j] = false;
-                        violated = true;
-                        self.bound_active = true;
+                if self.free[j] {
+                    let target = 1.0 + column(&self.m, j).dot(&y);
+                    let w = self.weights[j];
+                    let step = if target < lo {
+                        (lo - w) / (target - w)
+                    } else if target > hi {
+                        (hi - w) / (target - w)
+                    } else {
+                        1.0
+                    };
+                    if step < alpha {
+                        alpha = step.max(0.0);
+                        blocking = Some(j);
                     }
                 }
             }
-            if !violated {
-                break;
+            for j in 0..n2 {
+                if self.free[j] {
+                    let target = 1.0 + column(&self.m, j).dot(&y);
+                    let w = self.weights[j];
+                    self.weights[j] = (w + alpha * (target - w)).clamp(lo, hi);
+                }
+            }
+            if let Some(j) = blocking {
+                let target = 1.0 + column(&self.m, j).dot(&y);
+                self.weights[j] = if target < lo { lo } else { hi };
+                self.free[j] = false;
+                continue;
+            }
+            // KKT check of the clamped weights: release the most violating one.
+            let mut worst: Option<(usize, f64)> = None;
+            for j in 0..n2 {
+                if self.free[j] {
+                    continue;
+                }
+                let cand = 1.0 + column(&self.m, j).dot(&y);
+                let at_lo = self.weights[j] <= lo;
+                let violation = if at_lo { cand - lo } else { hi - cand };
+                if violation > 1e-12 * (1.0 + cand.abs())
+                    && worst.is_none_or(|(_, v)| violation > v)
+                {
+                    worst = Some((j, violation));
+                }
+            }
+            match worst {
+                Some((j, _)) => self.free[j] = true,
+                None => break,
             }
         }
+        self.bound_active = self.free.iter().any(|f| !f);
         if self.weights.iter().any(|w| !w.is_finite()) {
             return Err(PathError::Law(LawError::NonFinite("weights")));
         }
