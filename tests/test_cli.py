@@ -104,7 +104,7 @@ BAD = [
     ("[desired]", "[path]\nwaypoints = []\n[desired]", "path", "path-following"),
     ("cMo = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]", "cMo = [0.0, 1.0]", "desired.cMo", "6 numbers"),
     ("cMo = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]", "cMo = [0.9, 0, 1, 0, 0, 0]", "desired.cMo", "image"),
-    ("gain = 0.8", 'features = "image"', "features", "not available yet"),
+    ("[desired]", '[image]\nerror = "x"\n[desired]', "image", "only allowed with features"),
     ("gain = 0.8", 'interaction = "mean"\nshift_method = "fft"', "shift_method", "'phase'"),
 ]
 

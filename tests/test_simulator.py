@@ -352,9 +352,9 @@ def test_a_goal_out_of_view_is_invalid_input() -> None:
         Simulator(scenario_from_dict(make(desired={"cMo": [0.0, 0.0, -1.0, 0, 0, 0]})))
 
 
-def test_features_image_is_not_available_yet() -> None:
-    with pytest.raises(fsvs.ScenarioError, match="features='image'.*not available yet"):
-        simulate(scenario_from_dict(make(features="image")))
+def test_features_image_validates_its_table() -> None:
+    with pytest.raises(fsvs.ScenarioError, match="image.error"):
+        scenario_from_dict(make(features="image", image={"error": "x"}))
 
 
 def test_law_that_is_not_implemented_names_the_method(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -35,6 +35,7 @@ __all__ = [
     "IBVS",
     "InteractionError",
     "LawError",
+    "NormalContourIBVS",
     "PathError",
     "PathFollowingServo",
     "RotationError",
@@ -45,6 +46,7 @@ __all__ = [
     "__version__",
     "contour_area",
     "contour_centroid",
+    "contour_normals",
     "estimate_homography",
     "estimate_rotation",
     "estimate_shift",
@@ -120,6 +122,7 @@ def contour_area(points: _Array) -> float: ...
 def contour_centroid(points: _Array) -> _F64: ...
 def orient_contour(points: _Array) -> _F64: ...
 def fractional_shift(points: _Array, delta: float) -> _F64: ...
+def contour_normals(points: _Array) -> _F64: ...
 
 # --- shift search ----------------------------------------------------------------
 
@@ -249,6 +252,36 @@ class CorrespondenceFreeIBVS:
     def score(self) -> float: ...
     @property
     def aligned(self) -> _F64: ...
+    @property
+    def error_rms(self) -> float: ...
+
+@final
+class NormalContourIBVS:
+    gain: float
+    n_points: int
+    def __new__(
+        cls,
+        desired: _Array,
+        depth: _Depth,
+        gain: float = 0.5,
+        shift_method: str = "affine",
+        interaction: str = "desired",
+        dof: Optional[Sequence[str]] = None,
+        rcond: float = 1e-6,
+    ) -> NormalContourIBVS: ...
+    def velocity(self, current: _Array, depth: Optional[_Depth] = None) -> _F64: ...
+    @property
+    def shift(self) -> int: ...
+    @property
+    def offset(self) -> float: ...
+    @property
+    def score(self) -> float: ...
+    @property
+    def aligned(self) -> _F64: ...
+    @property
+    def normals(self) -> _F64: ...
+    @property
+    def error(self) -> _F64: ...
     @property
     def error_rms(self) -> float: ...
 

@@ -100,9 +100,13 @@ def _run_one(
     json_path, npz_path = result.save(out)
     written = [json_path, npz_path]
     if plots:
-        from .plots import save_figures
+        from .plots import plot_path_following, save_figures
 
         written.extend(save_figures(result, out))
+        if scenario.method == "path-following":
+            # Fig. 4 (a): IBVS with the true correspondence from the same start.
+            ibvs = simulate(with_method(scenario, "ibvs"))
+            written.append(plot_path_following(result, ibvs, out / "path_following.png"))
     return result, written
 
 
@@ -153,7 +157,7 @@ def _report_row(result: SimulationResult, folder: str) -> str:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .plots import compare_paths, save_figures
+    from .plots import compare_paths, plot_path_following, save_figures
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -164,6 +168,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         for name, method, _ in members:
             if (name, method) not in jobs:
                 jobs.append((name, method))
+    # Fig. 4 of every path-following run needs IBVS from the same start.
+    following = [
+        name
+        for name in builtin_scenarios()
+        if load_scenario(builtin_scenario_path(name)).method == "path-following"
+    ]
+    jobs.extend((name, "ibvs") for name in following if (name, "ibvs") not in jobs)
     progress = _progress_wanted(args.quiet)
     for name, method in jobs:
         scenario = load_scenario(builtin_scenario_path(name))
@@ -186,6 +197,22 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         runs = [results[(name, method)] for name, method, _ in members]
         labels = [label for _, _, label in members]
         figures.append(compare_paths(runs, labels, out / filename))
+    fig4 = [
+        plot_path_following(
+            results[(name, None)],
+            results[(name, "ibvs")],
+            out / folders[(name, None)] / "path_following.png",
+        )
+        for name in following
+    ]
+    # Straight Cartesian paths (paper Figs. 1-3): fsvs.paper_figures.
+    from .paper_figures import FIG2_SCENARIO, FIG3_SCENARIO, fig1_figures, fig2_fig3_figures
+
+    straight_figures = fig1_figures(out)
+    if (FIG2_SCENARIO, None) in results and (FIG3_SCENARIO, None) in results:
+        straight_figures += fig2_fig3_figures(
+            out, results[(FIG2_SCENARIO, None)], results[(FIG3_SCENARIO, None)], paths=False
+        )
     header = (
         "| run | method | status | iterations | final translation error (m) | "
         "final rotation error (deg) | path length (m) | max line deviation (m) | "
@@ -209,10 +236,22 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     for (filename, members), path in zip(_COMPARISONS, figures):
         title = " vs ".join(label for _, _, label in members)
         lines.append(f"- [{filename}]({path.name}): {title}")
+    if fig4:
+        lines += ["", "## Path following (paper Fig. 4)", ""]
+    for name, path in zip(following, fig4):
+        folder = folders[(name, None)]
+        lines.append(
+            f"- [{folder}/{path.name}]({folder}/{path.name}): (a) IBVS from the same start, "
+            f"(b) the specified path, (c) the followed path; the weights over time: "
+            f"[{folder}/weights.png]({folder}/weights.png)"
+        )
+    lines += ["", "## Straight Cartesian paths (paper Figs. 1-3, docs/straight-line.md)", ""]
+    lines += [f"- [{path.name}]({path.name})" for path in straight_figures]
     (out / "REPORT.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     if not args.quiet:
         print(f"report: {out / 'REPORT.md'}")
-        print(f"comparisons: {', '.join(str(p) for p in figures)}")
+        print(f"comparisons: {', '.join(str(p) for p in figures + fig4)}")
+        print(f"straight-line figures: {', '.join(str(p) for p in straight_figures)}")
     paper_runs = [results[(name, None)] for name in builtin_scenarios()]
     return 0 if all(r.converged for r in paper_runs) else 1
 
@@ -264,6 +303,11 @@ def _parser() -> argparse.ArgumentParser:
     show = commands.add_parser("show", help="print a built-in scenario file")
     show.add_argument("name", metavar="NAME", help="built-in scenario name (see 'fsvs list')")
     show.set_defaults(handler=_cmd_show)
+
+    # velocity and track: control steps from real images and videos (fsvs.image_cli)
+    from .image_cli import add_commands
+
+    add_commands(commands)
     return parser
 
 

@@ -37,6 +37,7 @@ __all__ = [
     "SHAPES",
     "SHIFT_METHODS",
     "Camera",
+    "ImageSpec",
     "PathSpec",
     "Scenario",
     "ScenarioError",
@@ -92,10 +93,17 @@ _TOP_KEYS = (
     "start",
     "noise",
     "path",
+    "image",
 )
-_TABLE_KEYS = ("camera", "target", "desired", "start", "noise", "path")
+_TABLE_KEYS = ("camera", "target", "desired", "start", "noise", "path", "image")
 _CAMERA_KEYS = ("fx", "fy", "cx", "cy", "width", "height")
-_PATH_KEYS = ("waypoints", "reach_tolerance_m", "reach_tolerance_deg", "regularization")
+_PATH_KEYS = (
+    "waypoints",
+    "reach_tolerance_m",
+    "reach_tolerance_deg",
+    "regularization",
+    "weight_bounds",
+)
 
 #: The method that each method-specific top-level key belongs to.
 _METHOD_ONLY = {
@@ -162,6 +170,45 @@ class PathSpec:
     reach_tolerance_m: float = 0.005
     reach_tolerance_deg: float = 1.0
     regularization: float = 1e-8
+    #: ``(lo, hi)`` with ``lo <= 1 <= hi``: every weight is kept in the box; None = unbounded.
+    weight_bounds: Optional[tuple[float, float]] = None
+
+
+#: Keys of the ``[image]`` table (``features = "image"`` only).
+_IMAGE_KEYS = (
+    "blur_sigma",
+    "noise",
+    "supersample",
+    "foreground",
+    "background",
+    "smooth_sigma",
+    "error",
+)
+#: ``[image] error``: the correspondence-free law's error on the extracted contour.
+IMAGE_ERRORS = ("normal", "points")
+
+
+@dataclass(frozen=True)
+class ImageSpec:
+    """``features = "image"``: how the camera image is rendered and read (``docs/images.md``).
+
+    ``blur_sigma``: Gaussian blur of the render (pixels); ``noise``: Gaussian image
+    noise (grey levels; ``[noise] pixel_sigma`` is the alternative, converted with
+    :func:`fsvs.imaging.grey_noise_for_pixel_sigma`); ``supersample``: anti-aliasing
+    factor; ``foreground`` / ``background``: grey levels of the target and the rest
+    (0..255); ``smooth_sigma``: Gaussian pre-smoothing of the extraction (pixels);
+    ``error``: ``"normal"`` (the correspondence-free law servoes the error along the
+    contour normals, :class:`fsvs.imaging.NormalContourIBVS`) or ``"points"``
+    (:class:`fsvs.CorrespondenceFreeIBVS` with ``subsample=True``).
+    """
+
+    blur_sigma: float = 0.0
+    noise: float = 0.0
+    supersample: int = 8
+    foreground: float = 50.0
+    background: float = 200.0
+    smooth_sigma: float = 0.0
+    error: str = "normal"
 
 
 @dataclass(frozen=True)
@@ -199,6 +246,7 @@ class Scenario:
     shift_method: str = "affine"
     frequencies: Optional[int] = None
     path: Optional[PathSpec] = None
+    image: Optional[ImageSpec] = None
     source: str = "<dict>"
 
     @property
@@ -528,7 +576,67 @@ def _parse_path(top: _Table, method: str) -> Optional[PathSpec]:
         regularization=table.number(
             "regularization", 1e-8, minimum=0.0, what="a positive relative regularization"
         ),
+        weight_bounds=_parse_weight_bounds(table),
     )
+
+
+def _parse_weight_bounds(table: _Table) -> Optional[tuple[float, float]]:
+    """``[path] weight_bounds = [lo, hi]``: finite numbers with ``lo <= 1 <= hi`` (or absent)."""
+    if not table.has("weight_bounds"):
+        return None
+    value = table.raw("weight_bounds")
+    what = "an array [lo, hi] of two finite numbers with lo <= 1 <= hi (w = 1 is Fourier IBVS)"
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise table.error("weight_bounds", f"expected {what}, got {_type_name(value)}")
+    lo, hi = (_check_number(v, lambda r: table.error("weight_bounds", r), what=what) for v in value)
+    if not lo <= 1.0 <= hi:
+        raise table.error("weight_bounds", f"expected {what}, got [{lo!r}, {hi!r}]")
+    return (lo, hi)
+
+
+def _parse_image(top: _Table, features: str, pixel_sigma: float) -> Optional[ImageSpec]:
+    """``[image]``: only with ``features = "image"`` (then the defaults if absent)."""
+    table = top.table("image", required=False)
+    if features != "image":
+        if table is not None:
+            raise top.error("image", "only allowed with features = 'image'")
+        return None
+    if table is None:
+        return ImageSpec()
+    table.check_keys(_IMAGE_KEYS)
+    grey = "a grey level in [0, 255]"
+
+    def non_negative(name: str, default: float, what: str) -> float:
+        return table.number(name, default, minimum=0.0, strict_minimum=False, what=what)
+
+    def grey_level(name: str, default: float) -> float:
+        value = non_negative(name, default, grey)
+        if value > 255.0:
+            raise table.error(name, f"expected {grey}, got {value:g}")
+        return value
+
+    spec = ImageSpec(
+        blur_sigma=non_negative("blur_sigma", 0.0, "a non-negative blur (pixels)"),
+        noise=non_negative("noise", 0.0, "a non-negative noise (grey levels)"),
+        supersample=table.integer("supersample", 8, minimum=1, what="an integer in 1..64"),
+        foreground=grey_level("foreground", 50.0),
+        background=grey_level("background", 200.0),
+        smooth_sigma=non_negative("smooth_sigma", 0.0, "a non-negative smoothing (pixels)"),
+        error=table.choice("error", IMAGE_ERRORS, "normal"),
+    )
+    if spec.supersample > 64:
+        raise table.error("supersample", f"expected an integer in 1..64, got {spec.supersample}")
+    if abs(spec.background - spec.foreground) < 20.0:
+        raise table.error(
+            "background",
+            f"expected foreground and background at least 20 grey levels apart, got "
+            f"{spec.foreground:g} and {spec.background:g}",
+        )
+    if spec.noise > 0.0 and pixel_sigma > 0.0:
+        raise table.error(
+            "noise", "give the image noise either here (grey levels) or as noise.pixel_sigma"
+        )
+    return spec
 
 
 def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scenario:
@@ -614,6 +722,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         )
 
     path = _parse_path(top, method)
+    image = _parse_image(top, features, pixel_sigma)
 
     return Scenario(
         name=name,
@@ -638,6 +747,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         shift_method=shift_method,
         frequencies=frequencies,
         path=path,
+        image=image,
         source=source,
     )
 

@@ -208,7 +208,9 @@ class SimulationResult:
     ``points`` (measured normalized image points in true target order, T x N x 2),
     ``shifts`` (correspondence-free: the law's shift estimate, -1 before the first).
     ``desired_points`` are the goal image points in true target order and ``cdMo``
-    the target pose in the desired camera frame.
+    the target pose in the desired camera frame.  Path following adds
+    ``waypoint_index``, ``cosines``, ``weights`` (T x 2N), ``weight_frequencies``
+    (2N), ``desired_velocities`` (T x 6) and ``bound_active`` (T,).
     """
 
     name: str
@@ -236,6 +238,16 @@ class SimulationResult:
     waypoint_positions: Optional[Array] = None
     waypoint_index: Optional[npt.NDArray[np.int64]] = None
     cosines: Optional[Array] = None
+    #: path following: the law's 2N weights at each sample (T x 2N, NaN where not evaluated),
+    #: in the core's layout (Re, Im of each frequency of ``weight_frequencies``).
+    weights: Optional[Array] = None
+    #: path following: the signed frequency of each weight column (2N,).
+    weight_frequencies: Optional[npt.NDArray[np.int64]] = None
+    #: path following: the desired twist toward the current waypoint (T x 6, NaN where not
+    #: evaluated).
+    desired_velocities: Optional[Array] = None
+    #: path following: whether a weight bound was active at each sample (T,).
+    bound_active: Optional[npt.NDArray[np.bool_]] = None
     scenario: Optional[Scenario] = field(default=None, repr=False)
 
     @property
@@ -289,6 +301,10 @@ class SimulationResult:
             out["waypoint_index"] = self.waypoint_index
         if self.cosines is not None:
             out["cosines"] = self.cosines
+        for key in ("weights", "weight_frequencies", "desired_velocities", "bound_active"):
+            value = getattr(self, key)
+            if value is not None:
+                out[key] = value
         return out
 
     def save(self, out_dir: Union[str, Path]) -> tuple[Path, Path]:
@@ -339,13 +355,16 @@ class Simulator:
     """
 
     def __init__(self, scenario: Scenario) -> None:
+        #: features = "image": the renderer and contour extractor (fsvs.imaging.ImageSensor),
+        #: used by measure_pose; None for features = "points".
+        self._imaging: Any = None
         if scenario.features == "image":
-            raise ScenarioError(
-                scenario.source,
-                "features",
-                "features='image' (rendering a camera image and extracting the contour) "
-                "is not available yet; use features = 'points'",
-            )
+            from .imaging import ImageSensor
+
+            try:
+                self._imaging = ImageSensor(scenario)
+            except ImportError as err:
+                raise ScenarioError(scenario.source, "features", str(err)) from None
         self.scenario = scenario
         camera = scenario.camera
         self._focal = np.array([camera.fx, camera.fy])
@@ -367,7 +386,9 @@ class Simulator:
                 f"{desired.reason}",
             )
         #: desired points and depths with the true correspondence (row n = target point n).
-        self.desired = desired.true_points
+        #: (``points`` is ``true_points`` without noise; features = "image": the contour
+        #: extracted from the rendered desired image, listed from target point 0.)
+        self.desired = desired.points
         self.desired_depths = desired.depths
         if scenario.start_cMo is not None:
             self.start_cMo = pose_to_matrix(np.array(scenario.start_cMo))
@@ -424,6 +445,11 @@ class Simulator:
                 )
             if s.method == "correspondence-free":
                 shifted_depth = depth if isinstance(depth, float) else np.roll(depth, -self.offset)
+                if self._imaging is not None:  # features = "image": see docs/images.md
+                    law: _Law = self._imaging.correspondence_free_law(
+                        self.listed_desired, shifted_depth, dof
+                    )
+                    return law
                 return CorrespondenceFreeIBVS(
                     self.listed_desired,
                     shifted_depth,
@@ -450,6 +476,7 @@ class Simulator:
                     reach_tolerance_m=s.path.reach_tolerance_m,
                     reach_tolerance_deg=s.path.reach_tolerance_deg,
                     regularization=s.path.regularization,
+                    weight_bounds=s.path.weight_bounds,
                 )
         except (NotImplementedError, AttributeError) as err:
             raise self._method_error(err) from None
@@ -477,6 +504,14 @@ class Simulator:
 
         ``visible`` is False (with ``reason``) if a depth is not positive or a true
         pixel lies outside ``[0, width) x [0, height)``.
+
+        ``features = "image"``: ``points`` is the contour extracted from the rendered
+        camera image (with ``noise``, the seeded image noise), resampled to N points by
+        arc length and listed from the image of target point 0, and ``depths`` are
+        the true depths of the target plane along their rays; ``true_points`` and
+        ``pixels`` stay the projected target points, which decide ``visible``.  A
+        failed extraction (no single whole contour) makes ``visible`` False, and
+        ``points`` are then the projected points.  See ``docs/images.md``.
         """
         camera = self.scenario.camera
         points, depths = project_points(cMo, self.object_points)
@@ -500,13 +535,25 @@ class Simulator:
                 visible = False
                 reason = f"{int(np.sum(outside))} point(s) outside the image"
         measured = points
-        if noise and self.scenario.pixel_sigma > 0.0:
+        measured_depths = depths
+        if self._imaging is not None:
+            if visible:
+                from .imaging import ImageError
+
+                rng = self.rng if noise else None
+                try:
+                    measured, measured_depths = self._imaging.measure(
+                        cMo, self.contour, points[0], rng
+                    )
+                except ImageError as err:
+                    visible, reason = False, f"contour extraction failed: {err}"
+        elif noise and self.scenario.pixel_sigma > 0.0:
             sigma = self.scenario.pixel_sigma / self._focal
             measured = points + self.rng.normal(0.0, 1.0, size=points.shape) * sigma
         return Measurement(
             cMo=np.array(cMo, dtype=np.float64),
             true_points=points,
-            depths=depths,
+            depths=measured_depths,
             points=measured,
             pixels=pixels,
             visible=visible,
@@ -589,6 +636,18 @@ class Simulator:
         reached = int(getattr(self.law, "reached"))  # noqa: B009
         return min(reached, len(self.waypoint_matrices))
 
+    def _path_sample(self, evaluated: bool) -> tuple[Array, Array, bool]:
+        """Path following: the law's weights (2N), desired twist (6) and bound flag of the
+        last call; NaN and False when the law was not evaluated (or failed) at this sample."""
+        if not evaluated:
+            return np.full(2 * self.n_points, np.nan), np.full(6, np.nan), False
+        law: Any = self.law
+        return (
+            np.array(law.weights, dtype=np.float64),
+            np.array(law.desired_velocity, dtype=np.float64),
+            bool(law.bound_active),
+        )
+
     def run(self, progress: bool = False) -> SimulationResult:
         """Run from the current state until a stop; see :class:`Simulator` for the stops."""
         s = self.scenario
@@ -599,6 +658,7 @@ class Simulator:
         shifts: list[int] = []
         cosines: list[float] = []
         waypoint_index: list[int] = []
+        path_samples: list[tuple[Array, Array, bool]] = []
         timings: list[int] = []
         status = ""
         reason = ""
@@ -661,9 +721,11 @@ class Simulator:
                 if s.method == "path-following":
                     cosines.append(float(getattr(self.law, "cosine")))  # noqa: B009
                     waypoint_index.append(int(getattr(self.law, "waypoint_index")))  # noqa: B009
+                    path_samples.append(self._path_sample(bool(np.all(np.isfinite(raw)))))
             elif s.method == "path-following":
                 cosines.append(math.nan)
                 waypoint_index.append(waypoint_index[-1] if waypoint_index else 0)
+                path_samples.append(self._path_sample(False))
             velocities.append(velocity)
             shifts.append(last_shift)
             if status:
@@ -684,6 +746,7 @@ class Simulator:
             cosines,
             waypoint_index,
             timings,
+            path_samples=path_samples,
         )
 
     def _result(
@@ -698,6 +761,7 @@ class Simulator:
         cosines: list[float],
         waypoint_index: list[int],
         timings: list[int],
+        path_samples: Optional[list[tuple[Array, Array, bool]]] = None,
     ) -> SimulationResult:
         s = self.scenario
         pose_array = np.stack(poses)
@@ -760,8 +824,28 @@ class Simulator:
                 np.asarray(waypoint_index, dtype=np.int64) if s.method == "path-following" else None
             ),
             cosines=np.asarray(cosines, dtype=np.float64) if s.method == "path-following" else None,
+            **self._path_arrays(path_samples),
             scenario=s,
         )
+
+    def _path_arrays(
+        self, samples: Optional[list[tuple[Array, Array, bool]]]
+    ) -> dict[str, Optional[npt.NDArray[Any]]]:
+        """The per-sample path-following records of :meth:`run` as result arrays."""
+        if self.scenario.method != "path-following" or samples is None:
+            return {}
+        # The law orders its weights like Fourier IBVS with all N frequencies: 0, 1, -1, 2, ...
+        frequencies = np.asarray(FourierIBVS(self.desired, 1.0).selected_frequencies)
+        return {
+            "weights": np.array([w for w, _, _ in samples], dtype=np.float64).reshape(
+                -1, 2 * self.n_points
+            ),
+            "weight_frequencies": np.repeat(frequencies.astype(np.int64), 2),
+            "desired_velocities": np.array([v for _, v, _ in samples], dtype=np.float64).reshape(
+                -1, 6
+            ),
+            "bound_active": np.array([b for _, _, b in samples], dtype=np.bool_),
+        }
 
 
 class _Bar(Protocol):

@@ -13,6 +13,7 @@ mod errors;
 mod geometry;
 mod interaction;
 mod laws;
+mod normal;
 mod path_following;
 mod rotation;
 mod shift;
@@ -29,6 +30,7 @@ fn _fsvs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<laws::Ibvs>()?;
     m.add_class::<laws::FourierIbvs>()?;
     m.add_class::<laws::CorrespondenceFreeIbvs>()?;
+    m.add_class::<normal::NormalContourIbvs>()?;
     m.add_class::<straight_line::StraightLineServo>()?;
     m.add_class::<path_following::PathFollowingServo>()?;
     m.add_function(wrap_pyfunction!(contour::fourier_descriptors, m)?)?;
@@ -38,6 +40,7 @@ fn _fsvs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(contour::contour_centroid, m)?)?;
     m.add_function(wrap_pyfunction!(contour::orient_contour, m)?)?;
     m.add_function(wrap_pyfunction!(contour::fractional_shift, m)?)?;
+    m.add_function(wrap_pyfunction!(normal::contour_normals, m)?)?;
     m.add_function(wrap_pyfunction!(shift::estimate_shift, m)?)?;
     m.add_function(wrap_pyfunction!(shift::shift_scores, m)?)?;
     m.add_function(wrap_pyfunction!(geometry::se3_exp, m)?)?;

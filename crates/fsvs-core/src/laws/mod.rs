@@ -26,12 +26,14 @@ use crate::Twist;
 mod correspondence_free;
 mod fourier;
 mod ibvs;
+mod normal;
 mod path_following;
 mod straight_line;
 
 pub use correspondence_free::CorrespondenceFreeIbvs;
 pub use fourier::{lowest_frequencies, FourierIbvs};
 pub use ibvs::Ibvs;
+pub use normal::{contour_normals, NormalContourIbvs};
 pub use path_following::{PathError, PathFollowingServo, PathOptions};
 pub use straight_line::{RotationSource, StraightLineServo};
 
@@ -123,17 +125,33 @@ pub(crate) fn check_gain(name: &'static str, value: f64) -> Result<f64, LawError
 }
 
 /// `scale·P·e` for a `6 × m` matrix `P` and an `m`-vector `e`, without allocating.
+///
+/// Walks the column-major storage directly (six contiguous values per column),
+/// with two accumulators (even and odd columns, i.e. the x and the y rows of
+/// the interleaved error) so consecutive columns do not wait on each other's adds.
 pub(crate) fn apply_pinv(p: &DMatrix<f64>, e: &DVector<f64>, scale: f64) -> Twist {
-    let mut out = [0.0; 6];
-    // Column-major storage: walk columns for locality.
-    for (j, &ej) in e.iter().enumerate() {
-        let col = p.column(j);
-        for (o, &pij) in out.iter_mut().zip(col.iter()) {
-            *o += pij * ej;
+    debug_assert_eq!(p.nrows(), 6);
+    debug_assert_eq!(p.ncols(), e.len());
+    let (mut even, mut odd) = ([0.0; 6], [0.0; 6]);
+    let cols = p.as_slice().chunks_exact(12);
+    let tail = cols.remainder();
+    let pairs = e.as_slice().chunks_exact(2);
+    let e_tail = pairs.remainder();
+    for (c, ej) in cols.zip(pairs) {
+        let (e0, e1) = (ej[0], ej[1]);
+        for i in 0..6 {
+            even[i] += c[i] * e0;
+            odd[i] += c[6 + i] * e1;
         }
     }
-    for o in out.iter_mut() {
-        *o *= scale;
+    if let (Some(&el), true) = (e_tail.first(), tail.len() == 6) {
+        for i in 0..6 {
+            even[i] += tail[i] * el;
+        }
+    }
+    let mut out = [0.0; 6];
+    for i in 0..6 {
+        out[i] = scale * (even[i] + odd[i]);
     }
     out
 }

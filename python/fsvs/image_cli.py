@@ -1,0 +1,269 @@
+"""``fsvs velocity`` and ``fsvs track``: control steps from real images and videos.
+
+Both read a camera file (:func:`fsvs.imaging.load_camera`: TOML or OpenCV
+YAML/XML), extract the target contour of the desired image and of each current
+image (:func:`fsvs.imaging.extract_contour`) and run one control step
+(:func:`fsvs.imaging.velocity_from_contours`).  ``docs/images.md`` documents them.
+
+Exit codes: 0 success (``track``: a velocity for every frame), 1 ``track`` ran but
+some frames had no usable contour (their CSV rows say why), 2 invalid input: an
+unreadable image, video or camera file, or no single whole contour in an input
+image (``fsvs: error: <file>: <what was wrong>`` on stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any, Optional
+
+__all__ = ["add_commands"]
+
+#: The columns of the ``fsvs track`` CSV, in order.
+TRACK_COLUMNS = (
+    "frame",
+    "time_s",
+    "ok",
+    "vx",
+    "vy",
+    "vz",
+    "wx",
+    "wy",
+    "wz",
+    "shift",
+    "offset",
+    "score",
+    "error_rms",
+    "message",
+)
+
+
+def _error(message: str) -> int:
+    print(f"fsvs: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _add_control_options(parser: argparse.ArgumentParser) -> None:
+    from .imaging import VELOCITY_METHODS
+
+    parser.add_argument(
+        "--camera", required=True, metavar="CAM", help="camera file: TOML or OpenCV YAML/XML"
+    )
+    parser.add_argument("--desired", required=True, metavar="DESIRED", help="desired image")
+    parser.add_argument(
+        "--method",
+        choices=VELOCITY_METHODS,
+        default="correspondence-free",
+        help="control law (default: correspondence-free)",
+    )
+    parser.add_argument(
+        "--depth", type=float, default=1.0, metavar="Z", help="desired depth Z* in metres (1.0)"
+    )
+    parser.add_argument("--gain", type=float, default=0.5, help="gain lambda (default 0.5)")
+    parser.add_argument(
+        "--n-points", type=int, default=100, metavar="N", help="contour points (default 100)"
+    )
+    parser.add_argument(
+        "--smooth",
+        type=float,
+        default=0.0,
+        metavar="SIGMA",
+        help="Gaussian pre-smoothing of the images before extraction, pixels (default 0)",
+    )
+    parser.add_argument(
+        "--polarity",
+        choices=("auto", "dark", "bright"),
+        default="auto",
+        help="dark target on a bright background, or bright on dark (default: auto)",
+    )
+
+
+class _InputError(Exception):
+    """A bad input file: the message names it (exit code 2)."""
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    if not (math.isfinite(args.depth) and args.depth > 0.0):
+        raise _InputError(f"--depth: expected a positive depth in metres, got {args.depth}")
+    if not (math.isfinite(args.gain) and args.gain > 0.0):
+        raise _InputError(f"--gain: expected a positive gain, got {args.gain}")
+    if args.n_points < 8:
+        raise _InputError(f"--n-points: expected at least 8, got {args.n_points}")
+    if not (math.isfinite(args.smooth) and args.smooth >= 0.0):
+        raise _InputError(f"--smooth: expected a non-negative sigma (pixels), got {args.smooth}")
+
+
+def _camera(path: str) -> Any:
+    from .imaging import CameraFileError, load_camera
+
+    try:
+        return load_camera(path)
+    except CameraFileError as err:
+        raise _InputError(str(err)) from None
+    except ImportError as err:
+        raise _InputError(str(err)) from None
+
+
+def _contour(image: Any, camera: Any, args: argparse.Namespace, name: str) -> Any:
+    from .imaging import ImageError, extract_contour
+
+    try:
+        return extract_contour(
+            image,
+            camera,
+            args.n_points,
+            smooth_sigma=args.smooth,
+            polarity=args.polarity,
+        )
+    except ImageError as err:
+        raise _InputError(f"{name}: {err}") from None
+
+
+def _image(path: str) -> Any:
+    from .imaging import ImageReadError, read_image
+
+    try:
+        return read_image(path)
+    except ImageReadError as err:
+        raise _InputError(str(err)) from None
+
+
+def _step(current: Any, desired: Any, args: argparse.Namespace) -> dict[str, Any]:
+    from .imaging import velocity_from_contours
+
+    return velocity_from_contours(
+        current, desired, method=args.method, depth=args.depth, gain=args.gain
+    )
+
+
+def _cmd_velocity(args: argparse.Namespace) -> int:
+    try:
+        _check_options(args)
+        camera = _camera(args.camera)
+        desired = _contour(_image(args.desired), camera, args, args.desired)
+        current = _contour(_image(args.current), camera, args, args.current)
+        try:
+            step = _step(current, desired, args)
+        except ValueError as err:
+            raise _InputError(f"{args.current}: the control law failed: {err}") from None
+    except _InputError as err:
+        return _error(str(err))
+    out = {
+        "current": args.current,
+        "desired": args.desired,
+        "camera": args.camera,
+        **step,
+        "depth": args.depth,
+        "gain": args.gain,
+        "n_points": args.n_points,
+    }
+    print(json.dumps(out, indent=2))
+    return 0
+
+
+def _progress(total: Optional[int], enabled: bool) -> Any:
+    if not enabled:
+        return None
+    try:
+        from tqdm import tqdm  # type: ignore[import-untyped, unused-ignore]
+    except ImportError:
+        return None
+    return tqdm(total=total, unit="frame", desc="track", leave=False)
+
+
+def _cmd_track(args: argparse.Namespace) -> int:
+    from .imaging import ImageError, extract_contour, require_cv2
+
+    try:
+        _check_options(args)
+        cv2 = require_cv2()
+        camera = _camera(args.camera)
+        desired = _contour(_image(args.desired), camera, args, args.desired)
+        if not Path(args.video).is_file():
+            raise _InputError(f"{args.video}: no such file")
+        capture = cv2.VideoCapture(args.video)
+        if not capture.isOpened():
+            raise _InputError(f"{args.video}: cannot open as a video")
+    except _InputError as err:
+        return _error(str(err))
+    fps = float(capture.get(cv2.CAP_PROP_FPS) or 0.0)
+    count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+    size = (int(capture.get(cv2.CAP_PROP_FRAME_WIDTH)), int(capture.get(cv2.CAP_PROP_FRAME_HEIGHT)))
+    if size[0] > 0 and size[1] > 0 and size != camera.size:
+        capture.release()
+        return _error(
+            f"{args.video}: the frames are {size[0]}x{size[1]} pixels but the camera "
+            f"({args.camera}) is {camera.width}x{camera.height}"
+        )
+    out = Path(args.out)
+    tmp = out.with_name(f".{out.name}.tmp")
+    failed = 0
+    frames = 0
+    bar = _progress(count if count > 0 else None, not args.quiet and sys.stdout.isatty())
+    try:
+        with open(tmp, "w", newline="", encoding="utf-8") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(TRACK_COLUMNS)
+            while True:
+                ok, frame = capture.read()
+                if not ok:
+                    break
+                time_s = frames / fps if fps > 0.0 else float("nan")
+                row: list[Any] = [frames, f"{time_s:.6g}"]
+                try:
+                    current = extract_contour(
+                        frame,
+                        camera,
+                        args.n_points,
+                        smooth_sigma=args.smooth,
+                        polarity=args.polarity,
+                    )
+                    step = _step(current, desired, args)
+                except (ImageError, ValueError) as err:
+                    failed += 1
+                    row += [0] + [""] * 10 + [str(err)]
+                else:
+                    row += [1] + [f"{v:.9g}" for v in step["velocity"]]
+                    row += [step["shift"], f"{step['offset']:.6f}", f"{step['score']:.9g}"]
+                    row += [f"{step['error_rms']:.9g}", ""]
+                writer.writerow(row)
+                frames += 1
+                if bar is not None:
+                    bar.update(1)
+        if frames == 0:
+            os.unlink(tmp)
+            return _error(f"{args.video}: no frame could be read")
+        os.replace(tmp, out)
+    except OSError as err:
+        if tmp.exists():
+            tmp.unlink()
+        return _error(f"{err.filename or args.out}: {err.strerror or err}")
+    finally:
+        capture.release()
+        if bar is not None:
+            bar.close()
+    if not args.quiet:
+        print(f"{frames} frames, {frames - failed} with a velocity -> {out}")
+    return 0 if failed == 0 else 1
+
+
+def add_commands(commands: Any) -> None:
+    """Register ``velocity`` and ``track`` on the ``fsvs`` sub-command parser."""
+    velocity = commands.add_parser(
+        "velocity", help="one control step from a desired and a current image (JSON)"
+    )
+    velocity.add_argument("current", metavar="CURRENT", help="current image")
+    _add_control_options(velocity)
+    velocity.set_defaults(handler=_cmd_velocity)
+
+    track = commands.add_parser("track", help="a control step for every frame of a video (CSV)")
+    track.add_argument("video", metavar="VIDEO", help="video file (anything OpenCV reads)")
+    _add_control_options(track)
+    track.add_argument("--out", required=True, metavar="FILE", help="CSV file to write")
+    track.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    track.set_defaults(handler=_cmd_track)

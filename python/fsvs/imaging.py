@@ -1,0 +1,1120 @@
+"""Images in the loop: render a planar target, extract its contour from the pixels.
+
+Conventions (``docs/conventions.md``): pixels ``u = fx*x + cx``, ``v = fy*y + cy``
+with the centre of pixel ``(i, j)`` (column ``i``, row ``j``) at ``u = i, v = j``
+(OpenCV's and ViSP's convention); normalized image coordinates ``x = X/Z``.
+Images are 2-D ``uint8`` arrays of shape ``(height, width)`` (grey levels 0..255).
+
+Three parts, all on OpenCV (imported lazily: ``pip install opencv-python-headless``):
+
+* :func:`render_target` / :func:`render_polygons`: an anti-aliased grayscale image
+  of filled polygons.  Each polygon is filled on a ``supersample`` times finer grid
+  with :func:`cv2.fillPoly` (8 fractional bits for the vertices) and averaged down
+  (``cv2.INTER_AREA``, the exact block mean).  ``fillPoly`` also fills the pixels
+  that the polygon outline passes through (a bias of half a fine pixel outwards),
+  so the outline drawn by :func:`cv2.polylines` is counted half: measured over
+  random sub-pixel placements, the area is then unbiased to 0.01-0.02 fine pixels
+  per unit of perimeter.  Then an optional Gaussian blur (``cv2.GaussianBlur``,
+  ``blur_sigma`` pixels) and seeded Gaussian noise (``noise`` grey levels).
+* :func:`contour_pixels` / :func:`extract_contour`: the outer contour of the
+  target at sub-pixel precision (threshold at the mid-level, ``cv2.findContours``,
+  the largest closed contour, every boundary pixel moved onto the mid-level
+  iso-line along the image gradient), then (``extract_contour``) converted to
+  normalized coordinates (``cv2.undistortPoints`` when the camera has lens
+  distortion), put in the canonical orientation (:func:`fsvs.orient_contour`) and
+  resampled to N points by arc length (:func:`fsvs.resample_contour`).
+* :func:`load_camera`: a small TOML file (``[camera] fx, fy, cx, cy, width,
+  height``) or an OpenCV calibration file (YAML, XML or JSON read with
+  ``cv2.FileStorage``: ``camera_matrix``, ``image_width``, ``image_height`` and
+  optionally ``distortion_coefficients``).
+
+:class:`ImageSensor` ties them together for the simulator's ``features = "image"``
+and :func:`velocity_from_contours` runs one control step on two extracted contours
+(the ``fsvs velocity`` and ``fsvs track`` commands).  ``docs/images.md`` documents
+the pipeline, its measured accuracy and a noise and blur study.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from ._fsvs import (
+    IBVS,
+    CameraIntrinsics,
+    CorrespondenceFreeIBVS,
+    FourierIBVS,
+    NormalContourIBVS,
+    StraightLineServo,
+    contour_area,
+    contour_normals,
+    orient_contour,
+    project_points,
+    resample_contour,
+)
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
+
+__all__ = [
+    "AmbiguousContourError",
+    "BorderContactError",
+    "CameraFile",
+    "CameraFileError",
+    "ImageError",
+    "ImageReadError",
+    "ImageSensor",
+    "NoContourError",
+    "NormalContourIBVS",
+    "RenderError",
+    "VELOCITY_METHODS",
+    "anchor_contour",
+    "contour_normals",
+    "contour_pixels",
+    "edge_slope",
+    "extract_contour",
+    "grey_noise_for_pixel_sigma",
+    "load_camera",
+    "plane_depths",
+    "read_image",
+    "render_polygons",
+    "render_target",
+    "require_cv2",
+    "velocity_from_contours",
+]
+
+Array = npt.NDArray[np.float64]
+
+#: Methods that :func:`velocity_from_contours` (and ``fsvs velocity``) can run.
+VELOCITY_METHODS = (
+    "correspondence-free",
+    "contour-normal",
+    "ibvs",
+    "fourier-ibvs",
+    "straight-line",
+)
+
+#: Default grey levels of the rendered target and background (a dark target).
+DEFAULT_FOREGROUND = 50.0
+DEFAULT_BACKGROUND = 200.0
+
+
+# --------------------------------------------------------------------------------------------
+# Errors
+# --------------------------------------------------------------------------------------------
+
+
+class ImageError(ValueError):
+    """Base class of the imaging errors (a ``ValueError``, like every fsvs input error)."""
+
+
+class NoContourError(ImageError):
+    """The image holds no usable target contour (no contrast, or only tiny blobs)."""
+
+
+class AmbiguousContourError(ImageError):
+    """Several closed contours of (nearly) the same area: which one is the target?"""
+
+
+class BorderContactError(ImageError):
+    """The target contour touches the image border: it is cut, not closed."""
+
+
+class RenderError(ImageError):
+    """The target cannot be rendered (a point behind the camera, bad parameters)."""
+
+
+class ImageReadError(ImageError):
+    """An image or video file cannot be read; ``path`` names it."""
+
+    def __init__(self, path: Union[str, Path], reason: str) -> None:
+        self.path = str(path)
+        super().__init__(f"{self.path}: {reason}")
+
+
+class CameraFileError(ImageError):
+    """An invalid camera file; ``path`` names it, ``key`` the entry at fault (or None)."""
+
+    def __init__(self, path: Union[str, Path], key: Optional[str], reason: str) -> None:
+        self.path = str(path)
+        self.key = key
+        super().__init__(f"{self.path}: {key}: {reason}" if key else f"{self.path}: {reason}")
+
+
+def require_cv2() -> Any:
+    """Import OpenCV, or raise :class:`ImportError` saying how to install it."""
+    try:
+        import cv2
+    except ImportError as err:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "fsvs.imaging needs OpenCV: pip install opencv-python-headless "
+            "(or: pip install 'fsvs[image]')"
+        ) from err
+    return cv2
+
+
+# --------------------------------------------------------------------------------------------
+# Cameras
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CameraFile:
+    """Intrinsics and image size read by :func:`load_camera`.
+
+    ``distortion`` holds OpenCV's distortion coefficients (``k1, k2, p1, p2[, k3...]``)
+    when the file has non-zero ones, else ``None``.
+    """
+
+    intrinsics: CameraIntrinsics
+    width: int
+    height: int
+    distortion: Optional[Array] = None
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """``(width, height)`` in pixels."""
+        return (self.width, self.height)
+
+    @property
+    def matrix(self) -> Array:
+        """The 3x3 camera matrix ``K``."""
+        k = self.intrinsics
+        return np.array([[k.fx, 0.0, k.cx], [0.0, k.fy, k.cy], [0.0, 0.0, 1.0]])
+
+
+def _camera_from_numbers(
+    path: str,
+    fx: float,
+    fy: float,
+    cx: float,
+    cy: float,
+    width: int,
+    height: int,
+    distortion: Optional[Array] = None,
+) -> CameraFile:
+    try:
+        intrinsics = CameraIntrinsics(fx, fy, cx, cy)
+    except ValueError as err:
+        raise CameraFileError(path, "camera_matrix", str(err)) from None
+    if distortion is not None and not np.any(distortion != 0.0):
+        distortion = None
+    return CameraFile(intrinsics, int(width), int(height), distortion)
+
+
+def _load_camera_toml(path: Path) -> CameraFile:
+    from .scenario import ScenarioError, _parse_camera, _Table, read_scenario_dict
+
+    try:
+        data = read_scenario_dict(path)
+        if "camera" not in data:
+            raise CameraFileError(path, "camera", "missing required table [camera]")
+        camera = _parse_camera(_Table(data, "", str(path)))
+    except ScenarioError as err:
+        raise CameraFileError(path, err.key, err.reason) from None
+    return _camera_from_numbers(
+        str(path), camera.fx, camera.fy, camera.cx, camera.cy, camera.width, camera.height
+    )
+
+
+def _load_camera_opencv(path: Path) -> CameraFile:
+    cv2 = require_cv2()
+    source = str(path)
+    if not path.is_file():
+        raise CameraFileError(path, None, "no such file")
+    try:
+        storage = cv2.FileStorage(source, cv2.FILE_STORAGE_READ)
+    except (cv2.error, SystemError) as err:
+        # (OpenCV 5 raises a SystemError whose cause is the cv2.error)
+        cause = err.__cause__ if err.__cause__ is not None else err
+        detail = str(getattr(cause, "msg", "") or cause).strip()
+        raise CameraFileError(
+            path, None, f"not a readable OpenCV YAML/XML/JSON file ({detail})"
+        ) from None
+    try:
+        if not storage.isOpened():
+            raise CameraFileError(path, None, "cannot open as an OpenCV YAML/XML/JSON file")
+        node = storage.getNode("camera_matrix")
+        if node.empty():
+            raise CameraFileError(path, "camera_matrix", "missing (a 3x3 matrix is expected)")
+        matrix = node.mat()
+        if matrix is None or matrix.shape != (3, 3) or not np.all(np.isfinite(matrix)):
+            shape = None if matrix is None else matrix.shape
+            raise CameraFileError(path, "camera_matrix", f"expected a 3x3 matrix, got {shape}")
+        size = []
+        for key in ("image_width", "image_height"):
+            item = storage.getNode(key)
+            if item.empty() or not item.isInt() or int(item.real()) < 1:
+                raise CameraFileError(path, key, "expected a positive integer (pixels)")
+            size.append(int(item.real()))
+        distortion = None
+        item = storage.getNode("distortion_coefficients")
+        if not item.empty():
+            coefficients = item.mat()
+            if coefficients is None or not np.all(np.isfinite(coefficients)):
+                raise CameraFileError(path, "distortion_coefficients", "expected finite numbers")
+            distortion = np.asarray(coefficients, dtype=np.float64).reshape(-1)
+            if distortion.size not in (4, 5, 8, 12, 14):
+                raise CameraFileError(
+                    path,
+                    "distortion_coefficients",
+                    f"expected 4, 5, 8, 12 or 14 coefficients, got {distortion.size}",
+                )
+    finally:
+        storage.release()
+    if abs(matrix[0, 1]) > 1e-9 * abs(matrix[0, 0]) or np.any(matrix[2] != (0.0, 0.0, 1.0)):
+        raise CameraFileError(
+            path, "camera_matrix", "expected [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew)"
+        )
+    return _camera_from_numbers(
+        source,
+        float(matrix[0, 0]),
+        float(matrix[1, 1]),
+        float(matrix[0, 2]),
+        float(matrix[1, 2]),
+        size[0],
+        size[1],
+        distortion,
+    )
+
+
+def load_camera(path: Union[str, Path]) -> CameraFile:
+    """Read a camera file: TOML (``.toml``) or OpenCV's calibration output (other names).
+
+    TOML: a ``[camera]`` table with ``fx, fy, cx, cy`` (pixels) and ``width, height``
+    (integers), exactly as in a scenario file.  OpenCV (``cv2.FileStorage``: YAML,
+    XML or JSON, e.g. what ``calibrateCamera`` samples write): ``camera_matrix``
+    (3x3), ``image_width``, ``image_height`` and optionally
+    ``distortion_coefficients``.  Raises :class:`CameraFileError` naming the file
+    and the key.
+    """
+    p = Path(path)
+    if p.suffix.lower() == ".toml":
+        return _load_camera_toml(p)
+    return _load_camera_opencv(p)
+
+
+# --------------------------------------------------------------------------------------------
+# Rendering
+# --------------------------------------------------------------------------------------------
+
+
+def edge_slope(contrast: float, blur_sigma: float) -> float:
+    """Grey levels per pixel across a straight edge of the rendered image, at the edge.
+
+    The render is the pixel box filter (supersampling) followed by a Gaussian of
+    ``blur_sigma`` pixels; the derivative of that blurred step at the edge is
+    ``contrast * erf(1 / (2*sqrt(2)*blur_sigma))`` (``contrast`` for no blur).
+    """
+    c = abs(float(contrast))
+    if blur_sigma <= 0.0:
+        return c
+    return c * math.erf(1.0 / (2.0 * math.sqrt(2.0) * float(blur_sigma)))
+
+
+def grey_noise_for_pixel_sigma(pixel_sigma: float, contrast: float, blur_sigma: float) -> float:
+    """The grey-level noise that stands for ``pixel_sigma`` pixels of edge noise.
+
+    ``pixel_sigma * edge_slope(contrast, blur_sigma)``: a grey-level error of that
+    size on the pixels at an edge moves the mid-level crossing by about
+    ``pixel_sigma`` pixels along the gradient (``docs/images.md`` measures it).
+    """
+    return float(pixel_sigma) * edge_slope(contrast, blur_sigma)
+
+
+def _check_render_options(
+    width: int, height: int, supersample: int, blur_sigma: float, noise: float
+) -> None:
+    if int(width) < 1 or int(height) < 1:
+        raise RenderError(f"expected a positive image size, got {width}x{height}")
+    if int(supersample) < 1 or int(supersample) > 64:
+        raise RenderError(f"expected supersample in 1..64, got {supersample}")
+    if not (math.isfinite(blur_sigma) and blur_sigma >= 0.0):
+        raise RenderError(f"expected blur_sigma >= 0 (pixels), got {blur_sigma}")
+    if not (math.isfinite(noise) and noise >= 0.0):
+        raise RenderError(f"expected noise >= 0 (grey levels), got {noise}")
+
+
+#: Outward bias of ``cv2.fillPoly(..., LINE_AA)`` in fine pixels (measured on straight
+#: edges over random sub-pixel placements: 0.69 for axis-aligned edges, 0.59 at 45°);
+#: the polygon is shrunk by this much before it is filled.
+_AA_BIAS = 0.65
+
+
+def _shrink(poly: Array, distance: float) -> Array:
+    """Offset a closed polygon inwards by ``distance`` (mitred vertices)."""
+    edges = np.roll(poly, -1, axis=0) - poly
+    lengths = np.linalg.norm(edges, axis=1, keepdims=True)
+    keep = lengths[:, 0] > 1e-9
+    if not np.all(keep):
+        poly, edges, lengths = poly[keep], edges[keep], lengths[keep]
+    twice_area = float(
+        np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
+    )
+    sign = 1.0 if twice_area > 0.0 else -1.0
+    outward = sign * np.column_stack([edges[:, 1], -edges[:, 0]]) / lengths  # edge i: v_i -> v_i+1
+    before = np.roll(outward, 1, axis=0)  # edge i-1: v_i-1 -> v_i
+    cosine = np.sum(before * outward, axis=1, keepdims=True)
+    miter = (before + outward) / np.maximum(1.0 + cosine, 0.1)
+    return np.asarray(poly - distance * miter, dtype=np.float64)
+
+
+def _coverage(
+    polygons: Sequence[Array], width: int, height: int, supersample: int, antialias: str = "aa"
+) -> Any:
+    """Fraction of each pixel covered by the union of the polygons (float32, 0..1).
+
+    Each polygon is filled on a ``supersample`` times finer grid of a window around
+    it (``cv2.fillPoly``, 8 fractional bits) and averaged over the fine pixels of
+    each pixel.  ``antialias = "aa"``: ``LINE_AA`` fill of the polygon shrunk by
+    :data:`_AA_BIAS` fine pixels (smooth in the vertex positions); ``"box"``:
+    ``LINE_8`` fill with the outline counted half (unbiased on average, but it moves
+    in steps of fine pixels).
+    """
+    cv2 = require_cv2()
+    coverage = np.zeros((height, width), dtype=np.float32)
+    s = int(supersample)
+    for poly in polygons:
+        lo = np.floor(poly.min(axis=0)).astype(int) - 2
+        hi = np.ceil(poly.max(axis=0)).astype(int) + 3
+        x0, y0 = max(int(lo[0]), 0), max(int(lo[1]), 0)
+        x1, y1 = min(int(hi[0]), width), min(int(hi[1]), height)
+        if x1 <= x0 or y1 <= y0:
+            continue  # entirely outside the image
+        # Fine-grid coordinates: the centre of fine pixel k of coarse pixel i is at
+        # u = i + (k + 0.5)/s - 0.5, so U = s*(u - x0 + 0.5) - 0.5.
+        fine_poly = s * (poly - np.array([x0, y0], dtype=np.float64) + 0.5) - 0.5
+        shape = ((y1 - y0) * s, (x1 - x0) * s)
+        fine = np.zeros(shape, dtype=np.uint8)
+        if antialias == "aa":
+            shrunk = _shrink(fine_poly, _AA_BIAS)
+            points = [np.round(shrunk * 256.0).astype(np.int32).reshape(-1, 1, 2)]
+            cv2.fillPoly(fine, points, 255, lineType=cv2.LINE_AA, shift=8)
+            scale = 1.0 / (255.0 * s * s)
+        elif antialias == "box":
+            points = [np.round(fine_poly * 256.0).astype(np.int32).reshape(-1, 1, 2)]
+            cv2.fillPoly(fine, points, 2, lineType=cv2.LINE_8, shift=8)
+            # fillPoly includes the pixels that the outline passes through: count those
+            # half (the outline is drawn with value 1 over the filled value 2).
+            cv2.polylines(fine, points, True, 1, thickness=1, lineType=cv2.LINE_8, shift=8)
+            scale = 0.5 / (s * s)
+        else:
+            raise RenderError(f"expected antialias 'aa' or 'box', got {antialias!r}")
+        # block mean over the s x s fine pixels of each pixel (INTER_AREA with an integer
+        # factor is exactly that)
+        block = cv2.resize(
+            fine.astype(np.float32), (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA
+        ) * np.float32(scale * s * s)
+        window = coverage[y0:y1, x0:x1]
+        np.maximum(window, block, out=window)  # union (overlapping polygons)
+    return coverage
+
+
+def render_polygons(
+    polygons: Union[npt.ArrayLike, Sequence[npt.ArrayLike]],
+    width: int,
+    height: int,
+    *,
+    foreground: float = DEFAULT_FOREGROUND,
+    background: float = DEFAULT_BACKGROUND,
+    supersample: int = 8,
+    blur_sigma: float = 0.0,
+    noise: float = 0.0,
+    rng: Optional[np.random.Generator] = None,
+    seed: Optional[int] = None,
+    antialias: str = "aa",
+) -> npt.NDArray[np.uint8]:
+    """A ``(height, width)`` uint8 image of filled polygons given in pixels.
+
+    ``polygons``: one ``(M, 2)`` array of pixel vertices ``(u, v)`` or a sequence of
+    them (their union is filled with ``foreground``, the rest is ``background``,
+    grey levels).  Anti-aliasing by ``supersample``-fold supersampling (see the
+    module docstring), then a Gaussian blur of ``blur_sigma`` pixels, then Gaussian
+    noise of ``noise`` grey levels drawn from ``rng`` (or
+    ``numpy.random.default_rng(seed)``), then rounding and clipping to 0..255.
+    """
+    cv2 = require_cv2()
+    _check_render_options(width, height, supersample, blur_sigma, noise)
+    items = [polygons] if np.ndim(polygons) == 2 else list(polygons)  # type: ignore[arg-type]
+    polys = []
+    for item in items:
+        poly = np.asarray(item, dtype=np.float64)
+        if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3:
+            raise RenderError(f"expected (M >= 3, 2) pixel polygons, got shape {poly.shape}")
+        if not np.all(np.isfinite(poly)):
+            raise RenderError("a polygon has non-finite vertices")
+        if np.max(np.abs(poly)) > 1e6:
+            raise RenderError("a polygon vertex is more than 1e6 pixels away")
+        polys.append(poly)
+    coverage = _coverage(polys, int(width), int(height), int(supersample), antialias)
+    image = np.float32(background) + np.float32(foreground - background) * coverage
+    if blur_sigma > 0.0:
+        image = cv2.GaussianBlur(image, (0, 0), float(blur_sigma), borderType=cv2.BORDER_REPLICATE)
+    if noise > 0.0:
+        generator = rng if rng is not None else np.random.default_rng(seed)
+        image = image + np.float32(noise) * generator.standard_normal(image.shape, dtype=np.float32)
+    return np.clip(np.rint(image), 0, 255).astype(np.uint8)
+
+
+def _object_points3(contour: npt.ArrayLike) -> Array:
+    pts = np.asarray(contour, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] not in (2, 3):
+        raise RenderError(f"expected an (N, 2) or (N, 3) target contour, got {pts.shape}")
+    if pts.shape[1] == 2:
+        pts = np.column_stack([pts, np.zeros(len(pts))])
+    return pts
+
+
+def project_pixels(
+    cMo: npt.ArrayLike, contour: npt.ArrayLike, intrinsics: CameraIntrinsics
+) -> tuple[Array, Array]:
+    """Pixels ``(N, 2)`` and depths ``(N,)`` of target points (object frame, metres)."""
+    points, depths = project_points(np.asarray(cMo, dtype=np.float64), _object_points3(contour))
+    pixels = np.asarray(intrinsics.normalized_to_pixels(points), dtype=np.float64)
+    return pixels, np.asarray(depths, dtype=np.float64)
+
+
+def render_target(
+    cMo: npt.ArrayLike,
+    contour: npt.ArrayLike,
+    camera: Union[CameraFile, tuple[CameraIntrinsics, int, int]],
+    **options: Any,
+) -> npt.NDArray[np.uint8]:
+    """The camera image of a planar target polygon seen from ``cMo``.
+
+    ``contour``: the target polygon in its plane z = 0 (``(N, 2)`` metres, or
+    ``(N, 3)`` object points); ``cMo``: the target pose in the camera frame (4x4).
+    ``camera``: a :class:`CameraFile` or ``(intrinsics, width, height)``.
+    ``options`` are those of :func:`render_polygons`.  Raises :class:`RenderError` if
+    a point is not in front of the camera.  Lens distortion is not rendered.
+    """
+    intrinsics, width, height = _camera_tuple(camera)
+    pixels, depths = project_pixels(cMo, contour, intrinsics)
+    if not np.all(np.isfinite(depths)) or np.any(depths <= 0.0):
+        raise RenderError(
+            f"{int(np.sum(~(depths > 0.0)))} target point(s) not in front of the camera"
+        )
+    return render_polygons(pixels, width, height, **options)
+
+
+def _camera_tuple(
+    camera: Union[CameraFile, tuple[CameraIntrinsics, int, int]],
+) -> tuple[CameraIntrinsics, int, int]:
+    if isinstance(camera, CameraFile):
+        return camera.intrinsics, camera.width, camera.height
+    intrinsics, width, height = camera
+    return intrinsics, int(width), int(height)
+
+
+# --------------------------------------------------------------------------------------------
+# Contour extraction
+# --------------------------------------------------------------------------------------------
+
+
+def _as_grey(image: npt.ArrayLike) -> Any:
+    img = np.asarray(image)
+    if img.ndim == 3 and img.shape[2] in (3, 4):
+        cv2 = require_cv2()
+        code = cv2.COLOR_BGR2GRAY if img.shape[2] == 3 else cv2.COLOR_BGRA2GRAY
+        img = cv2.cvtColor(np.ascontiguousarray(img), code)
+    if img.ndim != 2:
+        raise ImageError(f"expected a grayscale (H, W) or colour (H, W, 3) image, got {img.shape}")
+    if img.shape[0] < 3 or img.shape[1] < 3:
+        raise ImageError(f"expected an image of at least 3x3 pixels, got {img.shape}")
+    if img.dtype != np.uint8:
+        if not np.issubdtype(img.dtype, np.number) or not np.all(np.isfinite(img)):
+            raise ImageError("expected a uint8 image (or finite numbers)")
+    return np.ascontiguousarray(img, dtype=np.float32)
+
+
+def _levels(
+    work: Any, level: Optional[float], levels: Optional[tuple[float, float]] = None
+) -> tuple[float, float, float]:
+    """(threshold, dark level, bright level): Otsu's split, medians of the two classes."""
+    if levels is not None:
+        dark, bright = sorted(float(v) for v in levels)
+        return (0.5 * (dark + bright) if level is None else float(level)), dark, bright
+    cv2 = require_cv2()
+    clipped = np.clip(np.rint(work), 0, 255).astype(np.uint8)
+    otsu, _ = cv2.threshold(clipped, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
+    split = float(otsu) if level is None else float(level)
+    low = work[work <= split]
+    high = work[work > split]
+    if low.size == 0 or high.size == 0:
+        raise NoContourError("the image is uniform: no contrast, no contour")
+    dark, bright = float(np.median(low)), float(np.median(high))
+    threshold = 0.5 * (dark + bright) if level is None else float(level)
+    return threshold, dark, bright
+
+
+def _sample(field: Any, points: Array) -> Array:
+    """Bilinear samples of a float32 image at ``points[..., 2]`` (x, y), via cv2.remap."""
+    cv2 = require_cv2()
+    shape = points.shape[:-1]
+    flat = points.reshape(-1, 2).astype(np.float32)
+    count = len(flat)
+    columns = 1024  # remap needs maps of fewer than 32767 rows and columns
+    rows = -(-count // columns)
+    padded = np.zeros((rows * columns, 2), dtype=np.float32)
+    padded[:count] = flat
+    mx = np.ascontiguousarray(padded[:, 0].reshape(rows, columns))
+    my = np.ascontiguousarray(padded[:, 1].reshape(rows, columns))
+    out = cv2.remap(field, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return np.asarray(out, dtype=np.float64).reshape(-1)[:count].reshape(shape)
+
+
+def _geometric_normals(points: Array, k: int = 2) -> Array:
+    tangent = np.roll(points, -k, axis=0) - np.roll(points, k, axis=0)
+    normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])
+    length = np.linalg.norm(normal, axis=1, keepdims=True)
+    return np.asarray(normal / np.maximum(length, 1e-12), dtype=np.float64)
+
+
+def _normals(gx: Any, gy: Any, points: Array, fallback: Array, floor: float) -> Array:
+    g = np.stack([_sample(gx, points), _sample(gy, points)], axis=-1)
+    norm = np.linalg.norm(g, axis=1, keepdims=True)
+    weak = norm[:, 0] < floor
+    n = g / np.maximum(norm, 1e-12)
+    n[weak] = fallback[weak]
+    return np.asarray(n, dtype=np.float64)
+
+
+def _crossings(
+    work: Any, points: Array, normals: Array, threshold: float, half_width: float, step: float
+) -> tuple[Array, npt.NDArray[np.bool_]]:
+    """Offsets t of the level crossing nearest to 0 along ``points + t*normals``."""
+    t = np.arange(-half_width, half_width + 0.5 * step, step)
+    line = points[:, None, :] + t[None, :, None] * normals[:, None, :]
+    profile = _sample(work, line) - threshold
+    a, b = profile[:, :-1], profile[:, 1:]
+    change = (a == 0.0) | (a * b < 0.0)
+    mid = 0.5 * (t[:-1] + t[1:])
+    distance = np.where(change, np.abs(mid)[None, :], np.inf)
+    j = np.argmin(distance, axis=1)
+    found = np.isfinite(distance[np.arange(len(points)), j])
+    pa = a[np.arange(len(points)), j]
+    pb = b[np.arange(len(points)), j]
+    denominator = np.where(pa == pb, 1.0, pa - pb)
+    frac = np.where(pa == pb, 0.0, pa / denominator)
+    offset = t[j] + frac * step
+    return np.where(found, offset, 0.0), found
+
+
+def _integral_step(
+    work: Any,
+    gx: Any,
+    gy: Any,
+    points: Array,
+    usable: npt.NDArray[np.bool_],
+    dark: float,
+    bright: float,
+    floor: float,
+    half_width: float = 1.5,
+    step: float = 0.125,
+) -> Array:
+    """Move each point to the edge position given by the integral of the edge profile.
+
+    Along the unit gradient ``n`` (towards the bright side), with
+    ``a(t) = (I(p + t*n) - bright)/(dark - bright)`` (1 on the dark side, 0 on the
+    bright side), the edge lies at ``t_e = integral of a over [-w, w] - w``: exact
+    for a straight edge blurred by any symmetric kernel (the box filter of the
+    pixels included) once the window covers the transition, and it averages the
+    noise along the normal.  A move of more than half a pixel (another edge in
+    the window, a thin part of the shape) is not applied.
+    """
+    n = _normals(gx, gy, points, np.zeros_like(points), floor)
+    strong = np.linalg.norm(n, axis=1) > 0.5
+    t = np.arange(-half_width, half_width + 0.5 * step, step)
+    line = points[:, None, :] + t[None, :, None] * n[:, None, :]
+    a = (_sample(work, line) - bright) / (dark - bright)
+    offset = np.sum(0.5 * (a[:, 1:] + a[:, :-1]), axis=1) * step - half_width
+    apply = usable & strong & (np.abs(offset) <= 0.5)
+    return np.asarray(np.where(apply[:, None], points + offset[:, None] * n, points))
+
+
+def _smooth_closed(points: Array, sigma: float) -> Array:
+    """Gaussian smoothing of a closed polyline along its vertex index (``sigma`` vertices).
+
+    A circular convolution done with the FFT: the contour's low frequencies (its
+    shape) are kept, the zigzag that image noise puts between neighbouring
+    vertices is removed, so that it does not lengthen the contour.
+    """
+    n = len(points)
+    k = np.fft.fftfreq(n) * n
+    gain = np.exp(-0.5 * (2.0 * np.pi * k * sigma / n) ** 2)
+    spectrum = np.fft.fft(points[:, 0] + 1j * points[:, 1]) * gain
+    smooth = np.fft.ifft(spectrum)
+    return np.column_stack([smooth.real, smooth.imag])
+
+
+def _drop_duplicates(points: Array, tolerance: float = 1e-6) -> Array:
+    if len(points) < 2:
+        return points
+    steps = np.linalg.norm(np.diff(np.vstack([points, points[:1]]), axis=0), axis=1)
+    return points[steps > tolerance]
+
+
+@dataclass(frozen=True)
+class ContourPixels:
+    """The sub-pixel outline found by :func:`contour_pixels` (pixels, canonical orientation).
+
+    ``points``: ``(M, 2)`` sub-pixel vertices ``(u, v)`` (every ``spacing`` pixels
+    along the contour, or one per boundary pixel), positive shoelace area;
+    ``boundary``: the integer boundary pixels of the thresholded target (as
+    ``cv2.findContours`` gives them, same orientation); ``threshold``, ``dark`` and
+    ``bright``: the grey levels used; ``area``: the area of the thresholded region
+    (pixels); ``dark_target``: the polarity; ``refined``: the fraction of the
+    boundary pixels that found a mid-level crossing.
+    """
+
+    points: Array
+    boundary: npt.NDArray[np.int32]
+    threshold: float
+    dark: float
+    bright: float
+    area: float
+    dark_target: bool
+    refined: float
+
+
+def contour_pixels(
+    image: npt.ArrayLike,
+    *,
+    level: Optional[float] = None,
+    polarity: str = "auto",
+    smooth_sigma: float = 0.0,
+    min_area: float = 20.0,
+    min_contrast: float = 10.0,
+    ambiguity: float = 0.9,
+    refine: bool = True,
+    method: str = "integral",
+    spacing: Optional[float] = 0.5,
+    levels: Optional[tuple[float, float]] = None,
+    contour_sigma: float = 0.5,
+) -> ContourPixels:
+    """The outer contour of the target in an image, at sub-pixel precision (pixels).
+
+    1. Optional Gaussian pre-smoothing (``smooth_sigma`` pixels, against noise).
+    2. Levels: Otsu's threshold splits the grey levels; the medians of the two
+       classes are the ``dark`` and ``bright`` levels and the threshold is their
+       mean (the mid-level), unless ``level`` is given.  Less than
+       ``min_contrast`` grey levels between them: :class:`NoContourError`.
+    3. Polarity: ``"dark"`` (a dark target on a bright background), ``"bright"``,
+       or ``"auto"``: the background is the class of most image-border pixels.
+    4. ``cv2.findContours`` (outer contours, every boundary pixel) of the target
+       mask; the largest by area is the target.  None of at least ``min_area``
+       pixels: :class:`NoContourError`; a second one of at least ``ambiguity``
+       times its area: :class:`AmbiguousContourError`; a boundary pixel on the
+       image border: :class:`BorderContactError`.
+    5. Refinement (``refine``): every boundary pixel is moved along the image
+       gradient (Scharr, bilinear) to the nearest crossing of the mid-level on the
+       bilinear interpolation of the image (profile sampled every 1/8 pixel, 2.5
+       pixels either side), twice (the second time from the first estimate with
+       its own gradient).  Where the gradient is too weak the contour's own normal
+       is used; a vertex without a crossing keeps its pixel position.  With
+       ``method = "integral"`` (the default) two more steps place each vertex by
+       the integral of the normalized edge profile over 1.5 pixels either side
+       (:func:`_integral_step`), which removes most of the bias of the linear
+       interpolation on sharp edges (``docs/images.md``); ``"crossing"`` stops
+       after the crossings.  For the integral steps the crossings are first
+       re-sampled every ``spacing`` pixels along the contour (so that the vertices
+       do not depend on which pixels the threshold selected), and afterwards the
+       vertices are smoothed along the contour by a Gaussian of ``contour_sigma``
+       pixels (the vertex-to-vertex ripple of the edge estimates would otherwise
+       lengthen the contour by about 0.1-0.3%, which the arc-length resampling
+       turns into a tangential drift of the samples).
+    6. Canonical orientation: positive shoelace area in pixel coordinates (the
+       same sign as in normalized coordinates), keeping the first vertex
+       (``cv2.findContours`` starts at the topmost, then leftmost, pixel).
+
+    ``levels = (dark, bright)`` gives the two grey levels when they are known (a
+    rendered image) instead of step 2's estimate; ``spacing = None`` keeps one
+    vertex per boundary pixel (and no contour smoothing).  Colour images are
+    converted to grey (``cv2.cvtColor``, BGR as OpenCV reads them).
+    """
+    cv2 = require_cv2()
+    work = _as_grey(image)
+    height, width = work.shape
+    if smooth_sigma < 0.0 or not math.isfinite(smooth_sigma):
+        raise ImageError(f"expected smooth_sigma >= 0 (pixels), got {smooth_sigma}")
+    if contour_sigma < 0.0 or not math.isfinite(contour_sigma):
+        raise ImageError(f"expected contour_sigma >= 0 (pixels), got {contour_sigma}")
+    if spacing is not None and not (math.isfinite(spacing) and 0.05 <= spacing <= 10.0):
+        raise ImageError(f"expected spacing in [0.05, 10] pixels or None, got {spacing}")
+    if smooth_sigma > 0.0:
+        work = cv2.GaussianBlur(work, (0, 0), float(smooth_sigma), borderType=cv2.BORDER_REPLICATE)
+    threshold, dark, bright = _levels(work, level, levels)
+    if bright - dark < min_contrast:
+        raise NoContourError(
+            f"no contrast: the two grey-level classes differ by {bright - dark:.1f} "
+            f"< {min_contrast:g} grey levels"
+        )
+    if polarity not in ("auto", "dark", "bright"):
+        raise ImageError(f"expected polarity 'auto', 'dark' or 'bright', got {polarity!r}")
+    if polarity == "auto":
+        border = np.concatenate([work[0], work[-1], work[1:-1, 0], work[1:-1, -1]])
+        dark_target = bool(np.mean(border > threshold) >= 0.5)
+    else:
+        dark_target = polarity == "dark"
+    mask = ((work < threshold) if dark_target else (work > threshold)).astype(np.uint8)
+    found = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    contours = found[-2]
+    candidates = []
+    for c in contours:
+        area = float(cv2.contourArea(c)) + 0.5 * float(cv2.arcLength(c, True)) + 1.0
+        # (the contour runs through the centres of the boundary pixels; adding half its
+        # perimeter and one pixel approximates the pixel count of the region)
+        if area >= min_area and len(c) >= 4:
+            candidates.append((area, c))
+    what = "dark" if dark_target else "bright"
+    if not candidates:
+        raise NoContourError(
+            f"no {what} region of at least {min_area:g} pixels at the mid-level "
+            f"{threshold:.1f} (levels {dark:.1f} / {bright:.1f})"
+        )
+    candidates.sort(key=lambda item: -item[0])
+    best_area, best = candidates[0]
+    if len(candidates) > 1 and candidates[1][0] >= ambiguity * best_area:
+        raise AmbiguousContourError(
+            f"{sum(1 for a, _ in candidates if a >= ambiguity * best_area)} {what} regions of "
+            f"nearly the same area ({best_area:.0f} and {candidates[1][0]:.0f} pixels): "
+            "cannot tell which one is the target"
+        )
+    boundary = best.reshape(-1, 2).astype(np.int32)
+    touching = (
+        (boundary[:, 0] <= 0)
+        | (boundary[:, 1] <= 0)
+        | (boundary[:, 0] >= width - 1)
+        | (boundary[:, 1] >= height - 1)
+    )
+    if np.any(touching):
+        raise BorderContactError(
+            f"the target contour touches the image border at {int(np.sum(touching))} pixel(s): "
+            "it is cut by the image edge"
+        )
+    pts = boundary.astype(np.float64)
+    refined_fraction = 0.0
+    if refine:
+        gx = cv2.Scharr(work, cv2.CV_32F, 1, 0) / 32.0
+        gy = cv2.Scharr(work, cv2.CV_32F, 0, 1) / 32.0
+        floor = 0.02 * (bright - dark)
+        fallback = _geometric_normals(pts)
+        n1 = _normals(gx, gy, pts, fallback, floor)
+        t1, ok1 = _crossings(work, pts, n1, threshold, 2.5, 0.125)
+        first = pts + t1[:, None] * n1
+        n2 = _normals(gx, gy, first, n1, floor)
+        t2, ok2 = _crossings(work, first, n2, threshold, 1.0, 0.125)
+        second = first + t2[:, None] * n2
+        ok = ok1 & ok2
+        pts = np.where(ok[:, None], second, np.where(ok1[:, None], first, pts))
+        refined_fraction = float(np.mean(ok))
+        if method == "integral":
+            usable = ok
+            if spacing is not None:
+                # Re-sample the iso-line at uniform arc length so that the vertices do
+                # not depend on which pixels the threshold happened to select.
+                kept = _drop_duplicates(pts[ok] if np.sum(ok) >= 8 else pts)
+                perimeter = float(np.sum(np.linalg.norm(kept - np.roll(kept, 1, axis=0), axis=1)))
+                count = max(8, int(round(perimeter / float(spacing))))
+                pts = np.asarray(resample_contour(kept, count), dtype=np.float64)
+                usable = np.ones(len(pts), dtype=bool)
+            for _ in range(2):
+                pts = _integral_step(work, gx, gy, pts, usable, dark, bright, floor)
+            if contour_sigma > 0.0 and spacing is not None:
+                pts = _smooth_closed(pts, float(contour_sigma) / float(spacing))
+    elif method != "crossing":
+        raise ImageError(f"expected method 'integral' or 'crossing', got {method!r}")
+    pts = _drop_duplicates(pts)
+    if len(pts) < 8:
+        raise NoContourError(f"the target contour has only {len(pts)} distinct points")
+    try:
+        area = contour_area(pts)
+    except ValueError as err:
+        raise NoContourError(f"the target contour is degenerate: {err}") from None
+    if area < 0.0:  # reverse, keeping the first vertex: [p0, p_{M-1}, ..., p1]
+        pts = np.concatenate([pts[:1], pts[:0:-1]])
+        boundary = np.concatenate([boundary[:1], boundary[:0:-1]])
+    return ContourPixels(
+        points=pts,
+        boundary=boundary,
+        threshold=threshold,
+        dark=dark,
+        bright=bright,
+        area=best_area,
+        dark_target=dark_target,
+        refined=refined_fraction,
+    )
+
+
+def pixels_to_normalized(
+    pixels: npt.ArrayLike,
+    camera: Union[CameraFile, CameraIntrinsics, tuple[CameraIntrinsics, int, int]],
+) -> Array:
+    """Normalized coordinates of pixel points (``cv2.undistortPoints`` with distortion)."""
+    pts = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
+    if isinstance(camera, CameraFile) and camera.distortion is not None:
+        cv2 = require_cv2()
+        out = cv2.undistortPoints(pts.reshape(-1, 1, 2), camera.matrix, camera.distortion)
+        return np.asarray(out, dtype=np.float64).reshape(-1, 2)
+    intrinsics = camera if isinstance(camera, CameraIntrinsics) else _camera_tuple(camera)[0]
+    return np.asarray(intrinsics.pixels_to_normalized(pts), dtype=np.float64)
+
+
+def extract_contour(
+    image: npt.ArrayLike,
+    camera: Union[CameraFile, CameraIntrinsics, tuple[CameraIntrinsics, int, int]],
+    n_points: int = 100,
+    **options: Any,
+) -> Array:
+    """The target contour of an image as ``(n_points, 2)`` normalized points.
+
+    :func:`contour_pixels` (``options`` are its keywords), then normalized
+    coordinates (:func:`pixels_to_normalized`), the canonical orientation
+    (:func:`fsvs.orient_contour`: positive shoelace area) and ``n_points`` points
+    uniformly spaced in arc length (:func:`fsvs.resample_contour`, in normalized
+    coordinates), starting at the contour's first vertex.  Raises an
+    :class:`ImageError` subclass when there is no single, whole target contour.
+    """
+    found = contour_pixels(image, **options)
+    if isinstance(camera, CameraFile) or isinstance(camera, tuple):
+        _, width, height = _camera_tuple(camera)
+        shape = np.shape(image)[:2]
+        if shape != (height, width):
+            raise ImageError(
+                f"the image is {shape[1]}x{shape[0]} pixels but the camera is {width}x{height}"
+            )
+    normalized = orient_contour(pixels_to_normalized(found.points, camera))
+    return np.asarray(resample_contour(normalized, int(n_points)), dtype=np.float64)
+
+
+def _closest_on_polyline(points: Array, query: Array) -> tuple[int, float]:
+    """Segment index i and parameter u in [0, 1) of the closest point to ``query``."""
+    a = points
+    b = np.roll(points, -1, axis=0)
+    ab = b - a
+    length2 = np.sum(ab * ab, axis=1)
+    u = np.clip(np.sum((query - a) * ab, axis=1) / np.maximum(length2, 1e-300), 0.0, 1.0)
+    distance = np.sum((a + u[:, None] * ab - query) ** 2, axis=1)
+    i = int(np.argmin(distance))
+    return i, float(u[i])
+
+
+def anchor_contour(points: npt.ArrayLike, anchor: npt.ArrayLike, n_points: int) -> Array:
+    """Resample a closed polyline by arc length starting at its point nearest ``anchor``.
+
+    Used by the simulator to list an extracted contour from the image of target
+    point 0 (the true correspondence, which a real camera does not know).
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    i, u = _closest_on_polyline(pts, np.asarray(anchor, dtype=np.float64))
+    start = pts[i] + u * (pts[(i + 1) % len(pts)] - pts[i])
+    rolled = np.roll(pts, -(i + 1), axis=0)  # pts[i+1], ..., pts[i]
+    polyline = np.vstack([start[None, :], rolled])
+    return np.asarray(resample_contour(_drop_duplicates(polyline), int(n_points)), dtype=np.float64)
+
+
+def plane_depths(cMo: npt.ArrayLike, points: npt.ArrayLike) -> Array:
+    """Depth Z of the target plane (z = 0 of the object frame) along each image ray.
+
+    ``points``: normalized ``(N, 2)``; the ray of ``(x, y)`` is ``Z*(x, y, 1)``.
+    """
+    m = np.asarray(cMo, dtype=np.float64)
+    normal = m[:3, 2]
+    offset = float(normal @ m[:3, 3])
+    pts = np.asarray(points, dtype=np.float64)
+    rays = np.column_stack([pts, np.ones(len(pts))])
+    return np.asarray(offset / (rays @ normal), dtype=np.float64)
+
+
+def read_image(path: Union[str, Path]) -> npt.NDArray[np.uint8]:
+    """A grayscale uint8 image from a file (``cv2.imread``); :class:`ImageReadError` if not."""
+    cv2 = require_cv2()
+    p = Path(path)
+    if not p.is_file():
+        raise ImageReadError(p, "no such file")
+    image = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
+    if image is None:
+        raise ImageReadError(p, "cannot read the file as an image (PNG, JPEG, TIFF, ...)")
+    return np.asarray(image, dtype=np.uint8)
+
+
+# --------------------------------------------------------------------------------------------
+# A correspondence-free law for contours sampled by arc length
+# --------------------------------------------------------------------------------------------
+
+# The normal-error law and the contour normals live in the core:
+# fsvs.NormalContourIBVS and fsvs.contour_normals (re-exported here).
+
+
+# --------------------------------------------------------------------------------------------
+# One control step from two contours (fsvs velocity / fsvs track)
+# --------------------------------------------------------------------------------------------
+
+
+def velocity_from_contours(
+    current: npt.ArrayLike,
+    desired: npt.ArrayLike,
+    method: str = "correspondence-free",
+    depth: float = 1.0,
+    gain: float = 0.5,
+    dof: Optional[Sequence[str]] = None,
+) -> dict[str, Any]:
+    """One control step between two extracted contours of the same length N.
+
+    The correspondence is unknown: the current contour is first aligned with the
+    desired one by the sub-sample shift search (``CorrespondenceFreeIBVS`` with
+    ``subsample=True``, affine estimator); ``correspondence-free`` is that law,
+    ``contour-normal`` is :class:`NormalContourIBVS` (the law that ``features =
+    "image"`` uses, stable in a closed loop on arc-length samples), and ``ibvs``,
+    ``fourier-ibvs`` (all frequencies) and ``straight-line`` run on the aligned
+    contour.  ``depth``: the constant depth Z* (metres) of the interaction
+    matrix.  Returns ``velocity`` (the camera screw, m/s and rad/s), ``shift``,
+    ``offset`` (the sub-sample shift), ``score`` (the affine score, 1 = perfect),
+    ``error_rms`` (the law's feature RMS, normalized) and ``method``.
+    """
+    if method not in VELOCITY_METHODS:
+        raise ValueError(
+            f"unknown method {method!r}; expected one of {', '.join(VELOCITY_METHODS)}"
+        )
+    aligner = CorrespondenceFreeIBVS(desired, depth, gain=gain, dof=dof, subsample=True)
+    velocity = np.asarray(aligner.velocity(current), dtype=np.float64)
+    error_rms = float(aligner.error_rms)
+    if method != "correspondence-free":
+        aligned = np.asarray(aligner.aligned, dtype=np.float64)
+        law: Any
+        if method == "contour-normal":
+            law = NormalContourIBVS(desired, depth, gain=gain, dof=dof)
+            aligned = np.asarray(current, dtype=np.float64)
+        elif method == "ibvs":
+            law = IBVS(desired, depth, gain=gain, dof=dof)
+        elif method == "fourier-ibvs":
+            law = FourierIBVS(desired, depth, gain=gain, dof=dof)
+        else:
+            law = StraightLineServo(desired, depth, gain=gain, dof=dof)
+        velocity = np.asarray(law.velocity(aligned), dtype=np.float64)
+        error_rms = float(law.error_rms)
+    return {
+        "method": method,
+        "velocity": [float(v) for v in velocity],
+        "shift": int(aligner.shift),
+        "offset": float(aligner.offset),
+        "score": float(aligner.score),
+        "error_rms": error_rms,
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# The simulator's image sensor (features = "image")
+# --------------------------------------------------------------------------------------------
+
+
+class ImageSensor:
+    """Renders the scenario's target and extracts its contour (``features = "image"``).
+
+    Built from a scenario (its ``[camera]``, its ``[image]`` table or the
+    defaults, and ``[noise] pixel_sigma`` mapped to grey levels by
+    :func:`grey_noise_for_pixel_sigma`).  :meth:`measure` returns the extracted
+    contour as ``N`` normalized points listed from the image of target point 0
+    (:func:`anchor_contour`) and the true depth of the target plane along each of
+    their rays.
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        require_cv2()
+        from .scenario import ImageSpec
+
+        spec = scenario.image if scenario.image is not None else ImageSpec()
+        self.scenario = scenario
+        self.spec = spec
+        cam = scenario.camera
+        self.intrinsics = CameraIntrinsics(cam.fx, cam.fy, cam.cx, cam.cy)
+        self.width = cam.width
+        self.height = cam.height
+        self.n_points = scenario.target.n_points
+        contrast = spec.background - spec.foreground
+        if scenario.pixel_sigma > 0.0:
+            self.noise = grey_noise_for_pixel_sigma(scenario.pixel_sigma, contrast, spec.blur_sigma)
+        else:
+            self.noise = spec.noise
+        #: the known mid-level between the target and the background (grey levels).
+        self.level = 0.5 * (spec.foreground + spec.background)
+        self.last_image: Optional[npt.NDArray[np.uint8]] = None
+
+    def correspondence_free_law(
+        self,
+        desired: npt.ArrayLike,
+        depth: Union[float, npt.ArrayLike],
+        dof: Optional[Sequence[str]] = None,
+    ) -> Any:
+        """The ``correspondence-free`` law of an image scenario.
+
+        ``[image] error = "normal"`` (default): :class:`NormalContourIBVS`;
+        ``"points"``: :class:`fsvs.CorrespondenceFreeIBVS` with ``subsample=True``
+        (the 2-D point error, locally unstable on arc-length samples, see
+        ``docs/images.md``).
+        """
+        s = self.scenario
+        if self.spec.error == "points":
+            return CorrespondenceFreeIBVS(
+                desired,
+                depth,
+                gain=s.gain,
+                shift_method=s.shift_method,
+                interaction=s.interaction,
+                dof=dof,
+                subsample=True,
+            )
+        return NormalContourIBVS(
+            desired,
+            depth,
+            gain=s.gain,
+            shift_method=s.shift_method,
+            interaction=s.interaction,
+            dof=dof,
+        )
+
+    def render(
+        self, cMo: npt.ArrayLike, contour: npt.ArrayLike, rng: Optional[np.random.Generator]
+    ) -> npt.NDArray[np.uint8]:
+        """The camera image at ``cMo``; noise only when ``rng`` is given."""
+        s = self.spec
+        return render_target(
+            cMo,
+            contour,
+            (self.intrinsics, self.width, self.height),
+            foreground=s.foreground,
+            background=s.background,
+            supersample=s.supersample,
+            blur_sigma=s.blur_sigma,
+            noise=self.noise if rng is not None else 0.0,
+            rng=rng,
+        )
+
+    def measure(
+        self,
+        cMo: npt.ArrayLike,
+        contour: npt.ArrayLike,
+        anchor: npt.ArrayLike,
+        rng: Optional[np.random.Generator] = None,
+    ) -> tuple[Array, Array]:
+        """Extracted points ``(N, 2)`` (listed from ``anchor``) and their plane depths.
+
+        Raises an :class:`ImageError` subclass if no single whole contour is found.
+        """
+        image = self.render(cMo, contour, rng if self.noise > 0.0 else None)
+        self.last_image = image
+        s = self.spec
+        found = contour_pixels(
+            image,
+            polarity="dark" if s.foreground < s.background else "bright",
+            smooth_sigma=s.smooth_sigma,
+            levels=(s.foreground, s.background),
+        )
+        normalized = np.asarray(self.intrinsics.pixels_to_normalized(found.points))
+        points = anchor_contour(normalized, anchor, self.n_points)
+        return points, plane_depths(cMo, points)
