@@ -252,7 +252,14 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         print(f"report: {out / 'REPORT.md'}")
         print(f"comparisons: {', '.join(str(p) for p in figures + fig4)}")
         print(f"straight-line figures: {', '.join(str(p) for p in straight_figures)}")
-    paper_runs = [results[(name, None)] for name in builtin_scenarios()]
+    # The paper's methods must converge; IBVS runs are the baselines they are compared
+    # with (5-DOF IBVS of Fig. 3 levels off at 3e-6, above its tolerance: that curved,
+    # stalling path is the figure's point), so they are reported, not required.
+    paper_runs = [
+        results[(name, None)]
+        for name in builtin_scenarios()
+        if load_scenario(builtin_scenario_path(name)).method != "ibvs"
+    ]
     return 0 if all(r.converged for r in paper_runs) else 1
 
 
