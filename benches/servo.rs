@@ -1,7 +1,11 @@
 //! Criterion benches of the control-loop pieces: descriptors, shift search,
-//! interaction matrix + law, a full step of every law, rotation estimation.
+//! interaction matrix + law, a full step of every law, rotation estimation,
+//! for N ∈ {64, 128, 256, 1024, 4096, 16384} (throughput in points).
 //!
-//! Run: `cargo bench -p fsvs-core` (HTML in target/criterion).
+//! Run: `cargo bench -p fsvs-core --bench servo -- --warm-up-time 1 --measurement-time 2`
+//! (about 6 minutes; HTML in target/criterion). A filter selects benches, e.g.
+//! `-- 'step/correspondence_free'`. Results are in BENCHMARKS.md at the repo root.
+//! Setup failures are reported on stderr (the bench is skipped), never silent.
 
 use std::hint::black_box;
 
@@ -18,6 +22,17 @@ use fsvs_core::shift::{ShiftEstimator, ShiftMethod};
 use fsvs_core::Point2;
 
 const SIZES: [usize; 6] = [64, 128, 256, 1024, 4096, 16384];
+
+/// The value, or `None` after reporting why the bench `what/n` is skipped.
+fn ok<T, E: std::fmt::Display>(r: Result<T, E>, what: &str, n: usize) -> Option<T> {
+    match r {
+        Ok(v) => Some(v),
+        Err(e) => {
+            eprintln!("skipping {what}/{n}: setup failed: {e}");
+            None
+        }
+    }
+}
 
 /// A smooth asymmetric target (metres, plane z = 0).
 fn target(n: usize) -> Vec<[f64; 3]> {
@@ -56,14 +71,13 @@ fn bench_pieces(cr: &mut Criterion) {
             ShiftMethod::Similarity,
             ShiftMethod::Phase,
         ] {
-            let Ok(mut est) = ShiftEstimator::new(&d, m) else {
+            let name = format!("shift_{}", m.name());
+            let Some(mut est) = ok(ShiftEstimator::new(&d, m), &name, n) else {
                 continue;
             };
-            g.bench_with_input(
-                BenchmarkId::new(format!("shift_{}", m.name()), n),
-                &c,
-                |b, c| b.iter(|| est.estimate(black_box(c))),
-            );
+            g.bench_with_input(BenchmarkId::new(name, n), &c, |b, c| {
+                b.iter(|| est.estimate(black_box(c)))
+            });
         }
         let depth = Depths::PerPoint(z.clone());
         g.bench_with_input(BenchmarkId::new("interaction_matrix", n), &c, |b, c| {
@@ -81,19 +95,19 @@ fn bench_laws(cr: &mut Criterion) {
         let depth = Depths::PerPoint(z.clone());
         g.throughput(Throughput::Elements(n as u64));
         let all = DofMask::all();
-        if let Ok(mut law) = Ibvs::new(&d, depth.clone(), 0.5, InteractionMode::Desired, all, 1e-6)
-        {
+        let law = Ibvs::new(&d, depth.clone(), 0.5, InteractionMode::Desired, all, 1e-6);
+        if let Some(mut law) = ok(law, "ibvs_desired", n) {
             g.bench_with_input(BenchmarkId::new("ibvs_desired", n), &aligned, |b, c| {
                 b.iter(|| law.velocity(black_box(c), None))
             });
         }
-        if let Ok(mut law) = Ibvs::new(&d, depth.clone(), 0.5, InteractionMode::Current, all, 1e-6)
-        {
+        let law = Ibvs::new(&d, depth.clone(), 0.5, InteractionMode::Current, all, 1e-6);
+        if let Some(mut law) = ok(law, "ibvs_current", n) {
             g.bench_with_input(BenchmarkId::new("ibvs_current", n), &aligned, |b, c| {
                 b.iter(|| law.velocity(black_box(c), None))
             });
         }
-        if let Ok(mut law) = FourierIbvs::new(
+        let law = FourierIbvs::new(
             &d,
             depth.clone(),
             0.5,
@@ -102,12 +116,13 @@ fn bench_laws(cr: &mut Criterion) {
             InteractionMode::Desired,
             all,
             1e-6,
-        ) {
+        );
+        if let Some(mut law) = ok(law, "fourier_ibvs", n) {
             g.bench_with_input(BenchmarkId::new("fourier_ibvs", n), &aligned, |b, c| {
                 b.iter(|| law.velocity(black_box(c), None))
             });
         }
-        if let Ok(mut law) = CorrespondenceFreeIbvs::new(
+        let law = CorrespondenceFreeIbvs::new(
             &d,
             depth.clone(),
             0.5,
@@ -116,7 +131,8 @@ fn bench_laws(cr: &mut Criterion) {
             all,
             false,
             1e-6,
-        ) {
+        );
+        if let Some(mut law) = ok(law, "correspondence_free", n) {
             g.bench_with_input(BenchmarkId::new("correspondence_free", n), &c, |b, c| {
                 b.iter(|| law.velocity(black_box(c), None))
             });
@@ -128,23 +144,22 @@ fn bench_laws(cr: &mut Criterion) {
             if n > 4096 {
                 continue;
             }
-            if let Ok(mut law) =
-                StraightLineServo::new(&d, depth.clone(), 0.5, None, all, src, None, None)
-            {
+            let law = StraightLineServo::new(&d, depth.clone(), 0.5, None, all, src, None, None);
+            if let Some(mut law) = ok(law, name, n) {
                 g.bench_with_input(BenchmarkId::new(name, n), &aligned, |b, c| {
                     b.iter(|| law.velocity(black_box(c)))
                 });
             }
         }
-        if let Ok(mut law) = PathFollowingServo::new(&d, depth.clone(), &[], PathOptions::default())
-        {
+        let law = PathFollowingServo::new(&d, depth.clone(), &[], PathOptions::default());
+        if let Some(mut law) = ok(law, "path_following", n) {
             let pose = pose_to_matrix(&[0.03, -0.02, -0.15, 8.0, -6.0, 20.0]).unwrap_or_default();
             g.bench_with_input(BenchmarkId::new("path_following", n), &aligned, |b, c| {
                 b.iter(|| law.velocity(black_box(c), &pose))
             });
         }
         if n <= 4096 {
-            if let Ok(mut est) = RotationEstimator::new(&d) {
+            if let Some(mut est) = ok(RotationEstimator::new(&d), "estimate_rotation_xyz", n) {
                 let opts = RotationOptions {
                     axes: Axes([true, true, true]),
                     model: RotationModel::Scale,

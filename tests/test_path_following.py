@@ -463,7 +463,8 @@ def test_bounded_weights_are_the_box_qp_optimum(case: Case, start, bounds) -> No
     lipschitz = 2.0 * (np.linalg.norm(m, 2) ** 2 + rho)
     for x in (w.copy(), np.ones_like(w)):
         for _ in range(20000):
-            x = np.clip(x - (2.0 * (m.T @ (m @ x - vd)) + 2.0 * rho * (x - 1.0)) / lipschitz, lo, hi)
+            gradient = 2.0 * (m.T @ (m @ x - vd)) + 2.0 * rho * (x - 1.0)
+            x = np.clip(x - gradient / lipschitz, lo, hi)
         assert objective(w) <= objective(x) * (1 + 1e-9) + 1e-18
 
 

@@ -15,7 +15,6 @@ Conventions (see ``docs/conventions.md``):
 
 from typing import Optional, Sequence, Union, final
 
-
 import numpy as np
 import numpy.typing as npt
 

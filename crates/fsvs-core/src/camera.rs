@@ -11,7 +11,7 @@ use crate::Point2;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum CameraError {
     /// A focal length is not a positive finite number.
-    #[error("camera {name} must be a positive finite number of pixels, got {value}")]
+    #[error("camera {name} must be a positive finite number of pixels, got {value:?}")]
     BadFocal {
         /// `fx` or `fy`.
         name: &'static str,
@@ -34,6 +34,14 @@ pub enum CameraError {
         /// Index of the offending point.
         index: usize,
     },
+    /// A finite input point maps to a non-finite output (the coordinates are too large).
+    #[error("{name}: point {index} overflows the conversion; coordinates are too large")]
+    Overflow {
+        /// Argument name.
+        name: &'static str,
+        /// Index of the offending point.
+        index: usize,
+    },
 }
 
 /// Pinhole intrinsics (pixels): focal lengths `fx, fy` and principal point `cx, cy`.
@@ -50,10 +58,11 @@ pub struct CameraIntrinsics {
 }
 
 impl CameraIntrinsics {
-    /// Validated intrinsics: `fx, fy > 0` and finite, `cx, cy` finite.
+    /// Validated intrinsics: `fx, fy > 0` and finite (and so is `1/fx`, `1/fy`:
+    /// a subnormal focal length is rejected), `cx, cy` finite.
     pub fn new(fx: f64, fy: f64, cx: f64, cy: f64) -> Result<Self, CameraError> {
         for (name, value) in [("fx", fx), ("fy", fy)] {
-            if !(value.is_finite() && value > 0.0) {
+            if !(value.is_finite() && value > 0.0 && (1.0 / value).is_finite()) {
                 return Err(CameraError::BadFocal { name, value });
             }
         }
@@ -68,19 +77,31 @@ impl CameraIntrinsics {
     /// Pixels → normalized: `x = (u − cx)/fx`, `y = (v − cy)/fy`.
     pub fn pixels_to_normalized(&self, pixels: &[Point2]) -> Result<Vec<Point2>, CameraError> {
         check_finite(pixels, "pixels")?;
-        Ok(pixels
+        let out: Vec<Point2> = pixels
             .iter()
             .map(|p| [(p[0] - self.cx) / self.fx, (p[1] - self.cy) / self.fy])
-            .collect())
+            .collect();
+        check_overflow(out, "pixels")
     }
 
     /// Normalized → pixels: `u = fx·x + cx`, `v = fy·y + cy`.
     pub fn normalized_to_pixels(&self, points: &[Point2]) -> Result<Vec<Point2>, CameraError> {
         check_finite(points, "points")?;
-        Ok(points
+        let out: Vec<Point2> = points
             .iter()
             .map(|p| [self.fx * p[0] + self.cx, self.fy * p[1] + self.cy])
-            .collect())
+            .collect();
+        check_overflow(out, "points")
+    }
+}
+
+fn check_overflow(out: Vec<Point2>, name: &'static str) -> Result<Vec<Point2>, CameraError> {
+    match out
+        .iter()
+        .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+    {
+        Some(index) => Err(CameraError::Overflow { name, index }),
+        None => Ok(out),
     }
 }
 

@@ -14,6 +14,10 @@ use crate::Point2;
 /// The fewest points a contour may have.
 pub const MIN_POINTS: usize = 8;
 
+/// Largest resampling count [`resample`] accepts (2²⁴ points, 256 MiB of output):
+/// a larger `n` is an input error, not an allocation that aborts the process.
+pub const MAX_POINTS: usize = 1 << 24;
+
 /// Relative area below which a contour counts as degenerate: `|A| ≤ 1e-10·extent²`.
 pub const DEGENERATE_AREA: f64 = 1e-10;
 
@@ -55,6 +59,14 @@ pub enum ContourError {
         /// Its bounding-box diagonal.
         extent: f64,
     },
+    /// The contour's area overflows (its extent is near `sqrt(f64::MAX)` or more).
+    #[error("{name}: the contour is too large (extent {extent:e}); its area overflows")]
+    TooLarge {
+        /// Argument name.
+        name: &'static str,
+        /// Its bounding-box diagonal.
+        extent: f64,
+    },
     /// Two arrays that must have the same length do not.
     #[error("{name} has {got} entries but {other} has {expected}; they must have the same length")]
     LengthMismatch {
@@ -72,6 +84,14 @@ pub enum ContourError {
     BadCount {
         /// The minimum.
         min: usize,
+        /// The number given.
+        got: usize,
+    },
+    /// A resampling count above [`MAX_POINTS`].
+    #[error("n must be at most {max} points, got {got}")]
+    CountTooLarge {
+        /// The maximum.
+        max: usize,
         /// The number given.
         got: usize,
     },
@@ -115,7 +135,22 @@ pub fn validate(points: &[Point2], name: &'static str) -> Result<f64, ContourErr
     check_points(points, name)?;
     let area = signed_area(points);
     let extent = bbox_diagonal(points);
-    if !(extent > 0.0 && area.abs() > DEGENERATE_AREA * extent * extent) {
+    // The area about the mean carries the rounding of the mean (about |m|·ε per
+    // coordinate): far from the origin (|p| ≫ extent) that alone can pass for an
+    // area, e.g. 101 points on the line y = 1e155 (found by fuzzing). About the
+    // first point, equal coordinates give exact zero differences; a contour must
+    // pass the test both ways, with the same orientation.
+    let area0 = signed_area_about(points, points[0]);
+    if !(area.is_finite() && area0.is_finite()) {
+        // found by fuzzing: a triangle of legs 1e155 passed with area = inf
+        return Err(ContourError::TooLarge { name, extent });
+    }
+    let min_area = DEGENERATE_AREA * extent * extent;
+    if !(extent > 0.0
+        && area.abs() > min_area
+        && area0.abs() > min_area
+        && area0.signum() == area.signum())
+    {
         return Err(ContourError::Degenerate { name, area, extent });
     }
     Ok(area)
@@ -176,6 +211,18 @@ pub fn signed_area(points: &[Point2]) -> f64 {
     0.5 * twice
 }
 
+/// The shoelace area computed about the point `o` (`A` for any `o` in exact arithmetic).
+fn signed_area_about(points: &[Point2], o: Point2) -> f64 {
+    let n = points.len();
+    let mut twice = 0.0;
+    for i in 0..n {
+        let a = points[i];
+        let b = points[(i + 1) % n];
+        twice += (a[0] - o[0]) * (b[1] - o[1]) - (b[0] - o[0]) * (a[1] - o[1]);
+    }
+    0.5 * twice
+}
+
 /// Area centroid of the closed polygon:
 /// `c = (1/6A) Σ (p_n + p_{n+1}) (x_n y_{n+1} − x_{n+1} y_n)`.
 ///
@@ -217,8 +264,16 @@ pub fn reverse_keep_first(points: &mut [Point2]) {
 /// `n` points uniformly spaced in arc length along the closed polyline,
 /// the first at `points[0]`: point `j` lies at arc length `j·L/n` (`L` the perimeter).
 ///
-/// Errors on fewer than 8 input points, non-finite values, `n < 8`, or a zero perimeter.
+/// Errors on fewer than 8 input points, non-finite values, `n < 8`,
+/// `n >` [`MAX_POINTS`], or a zero perimeter.
 pub fn resample(points: &[Point2], n: usize) -> Result<Vec<Point2>, ContourError> {
+    check_points(points, "points")?;
+    if n > MAX_POINTS {
+        return Err(ContourError::CountTooLarge {
+            max: MAX_POINTS,
+            got: n,
+        });
+    }
     let mut out = vec![[0.0; 2]; n];
     resample_into(points, &mut out)?;
     Ok(out)

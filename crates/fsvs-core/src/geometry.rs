@@ -103,12 +103,14 @@ pub fn so3_exp(theta_u: &Vector3<f64>) -> Matrix3<f64> {
 /// θu (radians, `θ ∈ [0, π]`) of a rotation matrix; accurate near 0 and near π.
 pub fn so3_log(r: &Matrix3<f64>) -> Vector3<f64> {
     let cos = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
-    let theta = cos.acos();
     let vee = Vector3::new(
         r[(2, 1)] - r[(1, 2)],
         r[(0, 2)] - r[(2, 0)],
         r[(1, 0)] - r[(0, 1)],
     );
+    // θ = atan2(sinθ, cosθ) with sinθ = ‖vee‖/2: accurate to rounding at every angle,
+    // where acos(cosθ) loses half the digits near 0 and π (2e-8 rad at θ = π).
+    let theta = (0.5 * vee.norm()).atan2(cos);
     if theta < 1e-6 {
         return vee * 0.5;
     }
@@ -195,12 +197,24 @@ pub fn inverse_rigid(m: &Matrix4<f64>) -> Matrix4<f64> {
     compose(&rt, &(-(rt * t)))
 }
 
+/// Iteration cap of nalgebra's SVD (`SVD::new` has none and loops forever on a
+/// matrix with non-finite entries, found by fuzzing); small matrices converge in
+/// a few dozen.
+pub(crate) const SVD_MAX_ITERATIONS: usize = 10_000;
+
 /// Checks that a rotation vector (radians) is finite and at most [`MAX_ANGLE`].
 pub fn check_rotation_vector(w: &Vector3<f64>, name: &'static str) -> Result<(), GeometryError> {
     if w.iter().any(|v| !v.is_finite()) {
         return Err(GeometryError::NonFinite { name });
     }
-    let value = w.norm();
+    // ‖w‖ by scaling with the largest entry: a finite but huge vector (1e200)
+    // must report its angle, not an overflowed `inf`.
+    let big = w.amax();
+    let value = if big > 0.0 {
+        big * (w / big).norm()
+    } else {
+        0.0
+    };
     if !(value <= MAX_ANGLE) {
         return Err(GeometryError::AngleTooLarge {
             name,
@@ -390,8 +404,15 @@ pub fn estimate_homography(
         }
     }
     // Smallest right singular vector of A via the 9×9 normal matrix (A is well scaled
-    // after Hartley normalization).
-    let svd = nalgebra::SVD::new(ata, false, true);
+    // after Hartley normalization). Coordinates near f64::MAX overflow the
+    // normalization (found by fuzzing: the SVD then never converged).
+    if ata.iter().any(|v| !v.is_finite()) {
+        return Err(GeometryError::Homography(
+            "the normalized DLT system is not finite (coordinates too large)".into(),
+        ));
+    }
+    let svd = nalgebra::SVD::try_new(ata, false, true, f64::EPSILON, SVD_MAX_ITERATIONS)
+        .ok_or_else(|| GeometryError::Homography("the SVD did not converge".into()))?;
     let vt = svd
         .v_t
         .ok_or_else(|| GeometryError::Homography("SVD failed".into()))?;
@@ -479,12 +500,22 @@ pub fn decompose_homography(
     let approx = Matrix3::from_columns(&[r1, r2, r3]) * basis.transpose();
     let r = nearest_rotation(&approx)?;
     let t = (h / l - r) * n * distance;
+    if t.iter().any(|v| !v.is_finite()) {
+        // found by fuzzing: a nearly rank-2 H (λ ~ 1e-153) times a distance of 1e300
+        return Err(GeometryError::Homography(
+            "the translation overflows (plane distance too large for this homography)".into(),
+        ));
+    }
     Ok((r, t))
 }
 
 /// The rotation nearest to `m` in the Frobenius norm (polar factor by SVD, det +1).
 pub fn nearest_rotation(m: &Matrix3<f64>) -> Result<Matrix3<f64>, GeometryError> {
-    let svd = nalgebra::SVD::new(*m, true, true);
+    if m.iter().any(|v| !v.is_finite()) {
+        return Err(GeometryError::NonFinite { name: "matrix" });
+    }
+    let svd = nalgebra::SVD::try_new(*m, true, true, f64::EPSILON, SVD_MAX_ITERATIONS)
+        .ok_or_else(|| GeometryError::Homography("the SVD did not converge".into()))?;
     let (u, vt) = match (svd.u, svd.v_t) {
         (Some(u), Some(vt)) => (u, vt),
         _ => return Err(GeometryError::Homography("SVD failed".into())),

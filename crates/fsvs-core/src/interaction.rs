@@ -26,7 +26,7 @@ pub enum InteractionError {
     #[error(transparent)]
     Contour(#[from] ContourError),
     /// A depth that is not a positive finite number.
-    #[error("depth {index} must be a positive finite number of metres, got {value}")]
+    #[error("depth {index} must be a positive finite number of metres, got {value:?}")]
     BadDepth {
         /// Index of the depth (0 for a scalar).
         index: usize,
@@ -212,8 +212,8 @@ pub fn fill_interaction(points: &[Point2], depths: &Depths, out: &mut DMatrix<f6
 
 /// The stacked interaction matrix `L` (`2N × 6`, rows `x₀, y₀, x₁, y₁, …`).
 ///
-/// Errors on non-finite points, an empty point set, or depths that are not
-/// positive finite (or of the wrong length).
+/// Errors on non-finite points, an empty point set, depths that are not
+/// positive finite (or of the wrong length), or an entry that overflows.
 pub fn interaction_matrix(
     points: &[Point2],
     depths: &Depths,
@@ -239,6 +239,10 @@ pub fn interaction_matrix(
     depths.check(points.len())?;
     let mut out = DMatrix::zeros(2 * points.len(), 6);
     fill_interaction(points, depths, &mut out);
+    // finite points can still overflow an entry: 1 + y² for |y| > 1.3e154, x/Z, ...
+    if out.iter().any(|v| !v.is_finite()) {
+        return Err(InteractionError::NotFinite);
+    }
     Ok(out)
 }
 

@@ -503,7 +503,13 @@ impl RotationEstimator {
         for i in p..MAX_UNKNOWNS {
             ata[(i, i)] = diag_mean;
         }
-        let svd = nalgebra::SVD::new(ata, true, true);
+        let svd = nalgebra::SVD::try_new(
+            ata,
+            true,
+            true,
+            f64::EPSILON,
+            crate::geometry::SVD_MAX_ITERATIONS,
+        )?;
         let smax = svd.singular_values.max();
         let smin = svd.singular_values.min();
         if !(smin > 1e-14 * smax) {

@@ -113,14 +113,21 @@ pub struct ShiftEstimator {
     fft: FftPair,
     /// Spectrum of the centred desired contour `D_k` (`D_0 = 0`).
     d_spec: Vec<Complex64>,
-    /// `D_{−k}`: equals `conj(Fd_x) + i·conj(Fd_y)`, the affine correlation kernel.
-    d_rev: Vec<Complex64>,
+    /// `½·D_{−k}` (`D_{−k} = conj(Fd_x) + i·conj(Fd_y)`, the affine correlation
+    /// kernel), with the ½ of `Fc_x = (C_k + conj C_{−k})/2` folded in (exact).
+    kern_x: Vec<Complex64>,
+    /// `−½i·D_{−k}`: the kernel for `Fc_y = (C_k − conj C_{−k})/(2i)` (exact).
+    kern_y: Vec<Complex64>,
     d_energy: f64,
     g_inv: [[f64; 2]; 2],
     buf_c: Vec<Complex64>,
     buf_a: Vec<Complex64>,
     buf_b: Vec<Complex64>,
     quality: Vec<f64>,
+    /// Per shift, a complex number whose argument is the implied in-plane rotation
+    /// (`atan2` is evaluated only for the few tie candidates, not for all `N` shifts).
+    rot_vec: Vec<Complex64>,
+    /// `arg(rot_vec)`, filled on demand by [`ShiftEstimator::rotations`].
     rotation: Vec<f64>,
     tie_tolerance: f64,
     refine: bool,
@@ -138,7 +145,11 @@ impl ShiftEstimator {
         to_complex(&centred, &mut d_spec);
         fft.forward(&mut d_spec);
         d_spec[0] = Complex64::new(0.0, 0.0);
-        let d_rev: Vec<Complex64> = (0..n).map(|k| d_spec[(n - k) % n]).collect();
+        let d_rev = (0..n).map(|k| d_spec[(n - k) % n]);
+        let kern_x: Vec<Complex64> = d_rev.clone().map(|d| d * 0.5).collect();
+        let kern_y: Vec<Complex64> = d_rev
+            .map(|d| Complex64::new(0.5 * d.im, -0.5 * d.re))
+            .collect();
         let (mut gxx, mut gxy, mut gyy) = (0.0, 0.0, 0.0);
         for p in &centred {
             gxx += p[0] * p[0];
@@ -159,13 +170,15 @@ impl ShiftEstimator {
             n,
             fft,
             d_spec,
-            d_rev,
+            kern_x,
+            kern_y,
             d_energy: gxx + gyy,
             g_inv,
             buf_c: vec![Complex64::new(0.0, 0.0); n],
             buf_a: vec![Complex64::new(0.0, 0.0); n],
             buf_b: vec![Complex64::new(0.0, 0.0); n],
             quality: vec![0.0; n],
+            rot_vec: vec![Complex64::new(0.0, 0.0); n],
             rotation: vec![0.0; n],
             tie_tolerance: DEFAULT_TIE_TOLERANCE,
             refine: true,
@@ -207,19 +220,31 @@ impl ShiftEstimator {
     }
 
     /// Implied in-plane rotation of every shift (radians) from the last call.
-    pub fn rotations(&self) -> &[f64] {
+    ///
+    /// Computed on demand (`N` `atan2`s): the search itself only evaluates the
+    /// rotation of its tie candidates.
+    pub fn rotations(&mut self) -> &[f64] {
+        for (r, z) in self.rotation.iter_mut().zip(&self.rot_vec) {
+            *r = z.arg();
+        }
         &self.rotation
     }
 
     /// Computes the score of every shift for `current` (same `N`, finite).
-    fn compute_scores(&mut self, current: &[Point2]) -> Result<(), ShiftError> {
+    ///
+    /// `checked = false` skips the per-point finiteness check, for callers that
+    /// have just validated `current` (a non-finite point then still fails, as a
+    /// non-finite energy: no panic, only another error message).
+    fn compute_scores(&mut self, current: &[Point2], checked: bool) -> Result<(), ShiftError> {
         if current.len() != self.n {
             return Err(ShiftError::LengthMismatch {
                 current: current.len(),
                 desired: self.n,
             });
         }
-        check_points(current, "current")?;
+        if checked {
+            check_points(current, "current")?;
+        }
         let n = self.n;
         let nf = n as f64;
         let m = crate::contour::mean(current);
@@ -245,62 +270,85 @@ impl ShiftEstimator {
                 }
                 self.fft.inverse(&mut self.buf_a);
                 let norm = 1.0 / (nf * (c_energy * self.d_energy).sqrt());
-                for s in 0..n {
-                    let r = self.buf_a[s] * norm;
-                    self.quality[s] = r.norm().min(1.0);
-                    self.rotation[s] = r.arg();
+                for ((q, rv), &a) in self
+                    .quality
+                    .iter_mut()
+                    .zip(&mut self.rot_vec)
+                    .zip(&self.buf_a)
+                {
+                    let r = a * norm;
+                    *q = r.norm().min(1.0);
+                    *rv = r;
                 }
             }
             ShiftMethod::Phase => {
+                // |R_k| is computed once (`hypot` is costly) and kept in `quality`,
+                // which is overwritten with the scores below.
                 let mut max_mag: f64 = 0.0;
-                for k in 0..n {
-                    let r = self.buf_c[k] * self.d_spec[k].conj();
-                    max_mag = max_mag.max(r.norm());
-                    self.buf_a[k] = r;
+                let spectra = self.buf_c.iter().zip(&self.d_spec);
+                for ((a, mag), (&c, &d)) in
+                    self.buf_a.iter_mut().zip(&mut self.quality).zip(spectra)
+                {
+                    let r = c * d.conj();
+                    *mag = r.norm();
+                    max_mag = max_mag.max(*mag);
+                    *a = r;
                 }
                 let eps = 1e-6 * max_mag + f64::MIN_POSITIVE;
                 self.buf_a[0] = Complex64::new(0.0, 0.0);
-                for z in self.buf_a.iter_mut().skip(1) {
-                    *z /= z.norm() + eps;
+                for (z, &mag) in self.buf_a.iter_mut().zip(&self.quality).skip(1) {
+                    *z /= mag + eps;
                 }
                 self.fft.inverse(&mut self.buf_a);
                 let norm = 1.0 / (nf - 1.0);
-                for s in 0..n {
-                    let r = self.buf_a[s] * norm;
-                    self.quality[s] = r.norm().min(1.0);
-                    self.rotation[s] = r.arg();
+                for ((q, rv), &a) in self
+                    .quality
+                    .iter_mut()
+                    .zip(&mut self.rot_vec)
+                    .zip(&self.buf_a)
+                {
+                    let r = a * norm;
+                    *q = r.norm().min(1.0);
+                    *rv = r;
                 }
             }
             ShiftMethod::Affine => {
-                // Fc_x[k] = (C_k + conj C_{-k})/2, Fc_y[k] = (C_k - conj C_{-k})/(2i).
-                for k in 0..n {
-                    let c = self.buf_c[k];
-                    let cr = self.buf_c[(n - k) % n].conj();
-                    let fx = (c + cr) * 0.5;
-                    let fy = (c - cr) * Complex64::new(0.0, -0.5);
-                    self.buf_a[k] = fx * self.d_rev[k];
-                    self.buf_b[k] = fy * self.d_rev[k];
+                // Fc_x[k] = (C_k + conj C_{-k})/2, Fc_y[k] = (C_k - conj C_{-k})/(2i), times
+                // D_{-k}; the ½ and the 1/i live in the kernels. Index k pairs with
+                // (N − k) mod N: k = 0 with itself, then 1..N with N−1..1 (iterators over
+                // local slices: no `% n`, no bounds checks).
+                let c = &self.buf_c[..n];
+                let pairs = std::iter::once(&c[0]).chain(c[1..].iter().rev());
+                let kernels = self.kern_x.iter().zip(&self.kern_y);
+                let outs = self.buf_a.iter_mut().zip(self.buf_b.iter_mut());
+                for (((a, b), (&ck, &ckr)), (&kx, &ky)) in
+                    outs.zip(c.iter().zip(pairs)).zip(kernels)
+                {
+                    let cr = ckr.conj();
+                    *a = (ck + cr) * kx;
+                    *b = (ck - cr) * ky;
                 }
                 self.fft.inverse(&mut self.buf_a);
                 self.fft.inverse(&mut self.buf_b);
                 let gi = self.g_inv;
                 let inv_n = 1.0 / nf;
-                for s in 0..n {
-                    let (mxx, mxy) = (self.buf_a[s].re * inv_n, self.buf_a[s].im * inv_n);
-                    let (myx, myy) = (self.buf_b[s].re * inv_n, self.buf_b[s].im * inv_n);
+                let rows = self.buf_a.iter().zip(&self.buf_b);
+                let outs = self.quality.iter_mut().zip(&mut self.rot_vec);
+                for ((ma, mb), (q, rv)) in rows.zip(outs) {
+                    let (mxx, mxy) = (ma.re * inv_n, ma.im * inv_n);
+                    let (myx, myy) = (mb.re * inv_n, mb.im * inv_n);
                     // A = M G^-1
                     let a00 = mxx * gi[0][0] + mxy * gi[1][0];
                     let a01 = mxx * gi[0][1] + mxy * gi[1][1];
                     let a10 = myx * gi[0][0] + myy * gi[1][0];
                     let a11 = myx * gi[0][1] + myy * gi[1][1];
                     let det = mxx * myy - mxy * myx;
-                    if det > 0.0 {
-                        let explained = a00 * mxx + a01 * mxy + a10 * myx + a11 * myy;
-                        self.quality[s] = (explained / c_energy).clamp(0.0, 1.0);
-                    } else {
-                        self.quality[s] = 0.0;
-                    }
-                    self.rotation[s] = (a10 - a01).atan2(a00 + a11);
+                    let explained = a00 * mxx + a01 * mxy + a10 * myx + a11 * myy;
+                    let fit = (explained / c_energy).clamp(0.0, 1.0);
+                    // mirrors (det ≤ 0) score 0; branch-free so the loop vectorizes
+                    *q = if det > 0.0 { fit } else { 0.0 };
+                    // rotation = atan2(a10 − a01, a00 + a11), evaluated on demand
+                    *rv = Complex64::new(a00 + a11, a10 - a01);
                 }
             }
         }
@@ -309,23 +357,46 @@ impl ShiftEstimator {
 
     /// Estimates the shift of `current` against the desired contour.
     pub fn estimate(&mut self, current: &[Point2]) -> Result<ShiftEstimate, ShiftError> {
-        self.compute_scores(current)?;
+        self.compute_scores(current, true)?;
+        Ok(self.select())
+    }
+
+    /// [`estimate`](Self::estimate) for a `current` the caller has already checked
+    /// (`check_points`): skips the second finiteness pass.
+    pub(crate) fn estimate_prechecked(
+        &mut self,
+        current: &[Point2],
+    ) -> Result<ShiftEstimate, ShiftError> {
+        self.compute_scores(current, false)?;
+        Ok(self.select())
+    }
+
+    /// Picks the shift from the scores of the last `compute_scores`.
+    fn select(&self) -> ShiftEstimate {
         let n = self.n;
         let q = &self.quality;
         let best = q.iter().copied().fold(f64::MIN, f64::max);
         let threshold = best - self.tie_tolerance * best.max(f64::MIN_POSITIVE);
-        let mut chosen: Option<usize> = None;
+        // Local maxima (cyclic neighbours) at or above the threshold; among them the
+        // smallest |rotation| wins, then the higher score. `atan2` is evaluated only
+        // for these candidates.
+        let mut chosen: Option<(usize, f64)> = None;
         for s in 0..n {
-            let (prev, next) = (q[(s + n - 1) % n], q[(s + 1) % n]);
-            if q[s] >= threshold && q[s] >= prev && q[s] >= next {
+            let qs = q[s];
+            if !(qs >= threshold) {
+                continue;
+            }
+            let prev = q[if s == 0 { n - 1 } else { s - 1 }];
+            let next = q[if s + 1 == n { 0 } else { s + 1 }];
+            if qs >= prev && qs >= next {
+                let rs = self.rot_vec[s].arg().abs();
                 chosen = match chosen {
-                    None => Some(s),
-                    Some(c) => {
-                        let (rc, rs) = (self.rotation[c].abs(), self.rotation[s].abs());
-                        if rs < rc - 1e-9 || ((rs - rc).abs() <= 1e-9 && q[s] > q[c]) {
-                            Some(s)
+                    None => Some((s, rs)),
+                    Some((c, rc)) => {
+                        if rs < rc - 1e-9 || ((rs - rc).abs() <= 1e-9 && qs > q[c]) {
+                            Some((s, rs))
                         } else {
-                            Some(c)
+                            Some((c, rc))
                         }
                     }
                 };
@@ -333,7 +404,7 @@ impl ShiftEstimator {
         }
         // A global maximum is always a local maximum, so `chosen` is set; fall back
         // to the arg-max anyway rather than panic.
-        let s = chosen.unwrap_or_else(|| {
+        let s = chosen.map(|(c, _)| c).unwrap_or_else(|| {
             q.iter()
                 .enumerate()
                 .fold(
@@ -350,17 +421,17 @@ impl ShiftEstimator {
                 delta = (0.5 * (ym - yp) / denom).clamp(-0.5, 0.5);
             }
         }
-        Ok(ShiftEstimate {
+        ShiftEstimate {
             shift: s,
             offset: s as f64 + delta,
             score: q[s],
-            rotation: self.rotation[s],
-        })
+            rotation: self.rot_vec[s].arg(),
+        }
     }
 
     /// Scores of every shift for `current` (see the module docs), shape `(N,)`.
     pub fn score_all(&mut self, current: &[Point2]) -> Result<&[f64], ShiftError> {
-        self.compute_scores(current)?;
+        self.compute_scores(current, true)?;
         Ok(&self.quality)
     }
 }

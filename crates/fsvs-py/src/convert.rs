@@ -43,7 +43,13 @@ fn as_f64(
         ))
         })?;
     let shape = arr.shape().to_vec();
-    let data: Vec<f64> = arr.as_array().iter().copied().collect();
+    // A C-contiguous array (the usual case) is one memcpy; others are walked in
+    // logical (row-major) order (`as_slice` also accepts Fortran order, hence the
+    // explicit C-order test).
+    let data: Vec<f64> = match arr.as_slice() {
+        Ok(s) if arr.is_c_contiguous() => s.to_vec(),
+        _ => arr.as_array().iter().copied().collect(),
+    };
     Ok((shape, data))
 }
 
@@ -58,15 +64,30 @@ fn fmt_shape(shape: &[usize]) -> String {
 
 /// Points `(N, 2)` or `(N, 1, 2)` → `Vec<[x, y]>` (values unchecked: the core validates).
 pub fn points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Point2>> {
-    let (shape, data) = as_f64(obj, name, "(N, 2)", contour_err)?;
-    let ok = matches!(shape.as_slice(), [_, 2] | [_, 1, 2]);
-    if !ok {
+    let arr = obj
+        .extract::<PyArrayLikeDyn<'_, f64, AllowTypeChange>>()
+        .map_err(|e| {
+            contour_err(format!(
+                "{name}: expected an array of numbers of shape (N, 2), could not convert it ({e})"
+            ))
+        })?;
+    let shape = arr.shape();
+    if !matches!(shape, [_, 2] | [_, 1, 2]) {
         return Err(ContourError::new_err(format!(
             "{name}: expected shape (N, 2) or (N, 1, 2), got {}",
-            fmt_shape(&shape)
+            fmt_shape(shape)
         )));
     }
-    Ok(data.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
+    // Called on every control step: copy straight into the points (one allocation,
+    // no intermediate buffer) when the array is C-contiguous, as numpy arrays
+    // usually are (`as_slice` also accepts Fortran order, hence the explicit test).
+    Ok(match arr.as_slice() {
+        Ok(s) if arr.is_c_contiguous() => s.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
+        _ => {
+            let data: Vec<f64> = arr.as_array().iter().copied().collect();
+            data.chunks_exact(2).map(|c| [c[0], c[1]]).collect()
+        }
+    })
 }
 
 /// 3D points `(N, 3)`, or planar `(N, 2)` (z = 0).

@@ -117,12 +117,30 @@ impl Ibvs {
     ) -> Result<Twist, LawError> {
         check_same_length(current, "current", &self.desired, "desired")?;
         check_points(current, "current")?;
+        self.velocity_prechecked(current, current_depth)
+    }
+
+    /// [`velocity`](Self::velocity) for points the caller has already checked
+    /// (`check_points`): skips the second finiteness pass (a non-finite point
+    /// still fails, as a non-finite velocity).
+    pub(crate) fn velocity_prechecked(
+        &mut self,
+        current: &[Point2],
+        current_depth: Option<&Depths>,
+    ) -> Result<Twist, LawError> {
+        check_same_length(current, "current", &self.desired, "desired")?;
         if let Some(z) = current_depth {
             z.check(current.len())?;
         }
-        for (i, (c, d)) in current.iter().zip(&self.desired).enumerate() {
-            self.error[2 * i] = c[0] - d[0];
-            self.error[2 * i + 1] = c[1] - d[1];
+        for ((e, c), d) in self
+            .error
+            .as_mut_slice()
+            .chunks_exact_mut(2)
+            .zip(current)
+            .zip(&self.desired)
+        {
+            e[0] = c[0] - d[0];
+            e[1] = c[1] - d[1];
         }
         let lambda = self.gain;
         let v = match self.mode {

@@ -33,7 +33,7 @@ pub enum PathError {
     #[error(transparent)]
     Geometry(#[from] GeometryError),
     /// An invalid tolerance or regularization.
-    #[error("{name} must be {expected}, got {value}")]
+    #[error("{name} must be {expected}, got {value:?}")]
     BadSetting {
         /// Parameter.
         name: &'static str,
@@ -371,7 +371,15 @@ impl PathFollowingServo {
             let y = match g.cholesky() {
                 Some(ch) => ch.solve(&(vd - mw)),
                 None => {
-                    let svd = g.svd(true, true);
+                    // bounded: nalgebra's `svd` iterates without a cap
+                    let svd = g
+                        .try_svd(
+                            true,
+                            true,
+                            f64::EPSILON,
+                            crate::geometry::SVD_MAX_ITERATIONS,
+                        )
+                        .ok_or(LawError::NonFinite("weight solve"))?;
                     svd.solve(&(vd - mw), 1e-15 * tr)
                         .map_err(|_| LawError::NonFinite("weight solve"))?
                 }

@@ -1,0 +1,247 @@
+//! Property tests in the spirit of the fuzz targets (`fuzz/`), for stable CI:
+//! every law's constructor and velocity, the shift search and the rotation
+//! estimate, over smooth contours and their perspective/affine/rolled images
+//! with some coordinates replaced by hostile values (NaN, ±inf, ±0, subnormals,
+//! 1e±155, 1e±300, f64::MAX). Each case asserts: no panic, and an `Ok` velocity
+//! (rotation, shift estimate) is finite.
+//!
+//! The coverage-guided fuzzing itself needs nightly (`cargo +nightly fuzz run`);
+//! these run in `cargo test` with `PROPTEST_CASES` cases (default 64 here), e.g.
+//! `PROPTEST_CASES=20000 cargo test --release -p fsvs-core --test fuzz_props`.
+
+// Test code: a failed expectation is a test failure.
+#![allow(clippy::expect_used, clippy::panic, clippy::unwrap_used)]
+
+use fsvs_core::interaction::{Depths, DofMask};
+use fsvs_core::laws::{
+    CorrespondenceFreeIbvs, FourierIbvs, Ibvs, InteractionMode, PathFollowingServo, PathOptions,
+    RotationSource, StraightLineServo,
+};
+use fsvs_core::rotation::{estimate_rotation, Axes, RotationModel, RotationOptions};
+use fsvs_core::shift::{estimate_shift, ShiftMethod};
+use fsvs_core::{Point2, Twist};
+use proptest::prelude::*;
+use proptest::test_runner::Config;
+
+const HOSTILE: [f64; 14] = [
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    0.0,
+    -0.0,
+    5e-324,
+    f64::MIN_POSITIVE,
+    f64::MAX,
+    -f64::MAX,
+    1e300,
+    1e-300,
+    1e155,
+    -1e155,
+    1e-155,
+];
+
+fn config() -> Config {
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(64);
+    Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    }
+}
+
+/// A smooth blob of `n` points: harmonics 2..6, scale and centre.
+fn blob(n: usize, coef: &[f64], scale: f64, cx: f64, cy: f64) -> Vec<Point2> {
+    (0..n)
+        .map(|i| {
+            let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+            let mut r = 1.0;
+            for (h, c) in coef.chunks(2).enumerate() {
+                let k = (h + 2) as f64;
+                r += c[0] * (k * t).cos() + c[1] * (k * t).sin();
+            }
+            [cx + scale * r * t.cos(), cy + scale * r * t.sin()]
+        })
+        .collect()
+}
+
+/// A case: desired, current (a perspective image of it, rolled, maybe
+/// reversed), with hostile values written into either.
+#[derive(Debug, Clone)]
+struct Case {
+    desired: Vec<Point2>,
+    current: Vec<Point2>,
+    selector: u8,
+}
+
+fn cases() -> impl Strategy<Value = Case> {
+    (
+        8usize..96,
+        proptest::collection::vec(-0.12f64..0.12, 10),
+        prop_oneof![
+            Just(1e-160),
+            Just(1e-8),
+            0.02f64..0.3,
+            Just(1e8),
+            Just(1e155)
+        ],
+        (-0.3f64..0.3, -0.3f64..0.3),
+        (0.7f64..1.3, -0.3f64..0.3, -0.3f64..0.3, 0.7f64..1.3),
+        (-1.0f64..1.0, -1.0f64..1.0, -0.1f64..0.1, -0.1f64..0.1),
+        (0usize..1000, any::<bool>()),
+        proptest::collection::vec((0usize..1000, 0usize..2, 0usize..HOSTILE.len()), 0..3),
+        any::<u8>(),
+    )
+        .prop_map(
+            |(
+                n,
+                coef,
+                scale,
+                (cx, cy),
+                (a, b, c, d),
+                (px, py, tx, ty),
+                (roll, rev),
+                hostile,
+                sel,
+            )| {
+                let desired = blob(n, &coef, scale, cx, cy);
+                let mut current: Vec<Point2> = (0..n)
+                    .map(|m| {
+                        let p = desired[(m + n - roll % n) % n];
+                        let w = 1.0 + px * p[0] + py * p[1];
+                        [
+                            (a * p[0] + b * p[1] + tx) / w,
+                            (c * p[0] + d * p[1] + ty) / w,
+                        ]
+                    })
+                    .collect();
+                if rev {
+                    current.reverse();
+                }
+                let mut desired = desired;
+                for (i, coord, h) in hostile {
+                    let target = if i % 3 == 0 {
+                        &mut desired
+                    } else {
+                        &mut current
+                    };
+                    let k = i % n;
+                    target[k][coord] = HOSTILE[h];
+                }
+                Case {
+                    desired,
+                    current,
+                    selector: sel,
+                }
+            },
+        )
+}
+
+fn finite(v: &Twist) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+fn mode(sel: u8) -> InteractionMode {
+    [
+        InteractionMode::Desired,
+        InteractionMode::Current,
+        InteractionMode::Mean,
+    ][sel as usize % 3]
+}
+
+fn method(sel: u8) -> ShiftMethod {
+    [
+        ShiftMethod::Affine,
+        ShiftMethod::Similarity,
+        ShiftMethod::Phase,
+    ][(sel / 3) as usize % 3]
+}
+
+fn dof(sel: u8) -> DofMask {
+    if sel % 4 == 0 {
+        DofMask([true, true, true, true, false, true])
+    } else {
+        DofMask::all()
+    }
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    #[test]
+    fn shift_search_never_panics_and_ok_is_finite(case in cases()) {
+        for sel in 0..3u8 {
+            let m = method(sel * 3);
+            if let Ok(e) = estimate_shift(&case.current, &case.desired, m, sel != 1, None) {
+                prop_assert!(e.shift < case.desired.len());
+                prop_assert!(e.offset.is_finite() && e.score.is_finite() && e.rotation.is_finite(), "{e:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn rotation_estimate_never_panics_and_ok_is_finite(case in cases()) {
+        let axes = [Axes([true, true, false]), Axes([true, false, true]), Axes([true, true, true])]
+            [case.selector as usize % 3];
+        let model = RotationModel::parse(
+            ["pure", "rotation", "scale", "affine", "general"][case.selector as usize % 5], axes,
+        ).expect("a model name");
+        let opts = RotationOptions { axes, model, max_iterations: 20, ..RotationOptions::default() };
+        if let Ok(e) = estimate_rotation(&case.current, &case.desired, &opts) {
+            prop_assert!(e.matrix.iter().all(|v| v.is_finite()), "{e:?}");
+            prop_assert!(e.theta_u.iter().all(|v| v.is_finite()) && e.scale.is_finite(), "{e:?}");
+        }
+    }
+
+    #[test]
+    fn point_laws_never_panic_and_ok_velocities_are_finite(case in cases()) {
+        let s = case.selector;
+        let z = Depths::Uniform(1.0);
+        if let Ok(mut law) = Ibvs::new(&case.desired, z.clone(), 0.5, mode(s), dof(s), 1e-6) {
+            if let Ok(v) = law.velocity(&case.current, None) {
+                prop_assert!(finite(&v), "IBVS {v:?}");
+            }
+        }
+        let k = if s % 2 == 0 { None } else { Some(1 + s as usize % case.desired.len()) };
+        if let Ok(mut law) =
+            FourierIbvs::new(&case.desired, z.clone(), 0.5, k, None, mode(s), dof(s), 1e-6)
+        {
+            if let Ok(v) = law.velocity(&case.current, None) {
+                prop_assert!(finite(&v), "FourierIBVS {v:?}");
+            }
+        }
+        if let Ok(mut law) = PathFollowingServo::new(&case.desired, z, &[], PathOptions::default()) {
+            let pose = nalgebra::Matrix4::identity();
+            if let Ok(v) = law.velocity(&case.current, &pose) {
+                prop_assert!(finite(&v), "PathFollowing {v:?}");
+                prop_assert!(law.desired_velocity().iter().all(|x| x.is_finite()));
+            }
+        }
+    }
+
+    #[test]
+    fn correspondence_free_laws_never_panic_and_ok_velocities_are_finite(case in cases()) {
+        let s = case.selector;
+        let z = Depths::Uniform(1.0);
+        if let Ok(mut law) = CorrespondenceFreeIbvs::new(
+            &case.desired, z.clone(), 0.5, method(s), mode(s), dof(s), s % 2 == 0, 1e-6,
+        ) {
+            if let Ok(v) = law.velocity(&case.current, None) {
+                prop_assert!(finite(&v), "CorrespondenceFree {v:?}");
+            }
+        }
+        let d = dof(s);
+        for source in [RotationSource::Fourier, RotationSource::Homography] {
+            let shift = if s % 3 == 0 { Some(method(s)) } else { None };
+            if let Ok(mut law) =
+                StraightLineServo::new(&case.desired, z.clone(), 0.5, None, d, source, shift, None)
+            {
+                if let Ok(v) = law.velocity(&case.current) {
+                    prop_assert!(finite(&v), "StraightLine {source:?} {v:?}");
+                }
+            }
+        }
+    }
+}
