@@ -10,10 +10,18 @@ desired[m] <-> current[(m + s) % N]).
 from __future__ import annotations
 
 import math
+import os
 from typing import Optional
 
 import numpy as np
+from hypothesis import settings
 from hypothesis import strategies as st
+
+# Property tests run with a fixed seed sequence so that CI is reproducible; set
+# HYPOTHESIS_PROFILE=explore to draw fresh examples locally.
+settings.register_profile("ci", derandomize=True, deadline=None, database=None)
+settings.register_profile("explore", deadline=None, database=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 # --------------------------------------------------------------------------
 # contours

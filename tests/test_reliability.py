@@ -120,14 +120,6 @@ def test_any_velocity_mid_run_is_a_reported_stop(value, status, reason):
     assert result.iterations in (4, 5)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=fsvs.GeometryError,
-    reason="simulator.py: Simulator.run applies the velocity outside its try/except, and "
-    "se3_exp now rejects |omega*dt| > 1e6 rad (GeometryError), so a finite but huge "
-    "angular velocity (here 1e8 rad/s, dt = 0.04) raises mid-run instead of stopping "
-    "'diverged'",
-)
 def test_a_huge_finite_angular_velocity_is_reported_not_raised():
     result = run_with(after(5, np.array([0, 0, 0, 1e8, 0, 0.0])))
     assert_reported(result)
@@ -266,7 +258,7 @@ def test_results_are_complete_when_they_appear(tmp_path, monkeypatch):
 
     monkeypatch.setattr(os, "replace", checking_replace)
     result.save(tmp_path)
-    assert seen == ["result.json", "trajectory.npz"]
+    assert seen == ["trajectory.npz", "result.json"]  # the JSON last, as the commit marker
     assert _listing(tmp_path) == ["result.json", "trajectory.npz"]
 
 
@@ -288,13 +280,6 @@ def test_a_failed_write_leaves_the_previous_result_and_no_temporary_file(tmp_pat
     json.loads((tmp_path / "result.json").read_text())
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="simulator.py: each file is atomic but the pair is not: save() replaces "
-    "result.json first, so when writing trajectory.npz fails the folder holds the new "
-    "result.json beside the old trajectory.npz (fix: write the npz first, or both to "
-    "temporaries and replace them together, the JSON last as the commit marker)",
-)
 def test_a_failed_write_never_pairs_a_new_json_with_an_old_trajectory(tmp_path, monkeypatch):
     simulate(scenario_from_dict(make(max_iterations=10))).save(tmp_path)
     second = simulate(scenario_from_dict(make(max_iterations=12)))

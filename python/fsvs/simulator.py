@@ -317,10 +317,12 @@ class SimulationResult:
         directory.mkdir(parents=True, exist_ok=True)
         text = json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n"
         json_path = directory / "result.json"
-        _atomic_write(json_path, lambda f: f.write(text.encode("utf-8")))
         npz_path = directory / "trajectory.npz"
         arrays = self.arrays()
+        # The trajectory first: if it cannot be written, the old result.json is not
+        # replaced by one that describes a trajectory that is not there.
         _atomic_write(npz_path, lambda f: np.savez_compressed(f, **arrays))  # type: ignore[arg-type]
+        _atomic_write(json_path, lambda f: f.write(text.encode("utf-8")))
         return json_path, npz_path
 
 
@@ -730,7 +732,13 @@ class Simulator:
             shifts.append(last_shift)
             if status:
                 break
-            self.apply(velocity)
+            try:
+                self.apply(velocity)
+            except ValueError as err:
+                # e.g. a finite but huge angular velocity that the SE(3) exponential
+                # rejects: report it, never raise mid-run.
+                status, reason = "diverged", f"the camera motion could not be integrated: {err}"
+                break
             if bar is not None:
                 bar.update(1)
         if bar is not None:

@@ -510,6 +510,12 @@ mod tests {
             .collect()
     }
 
+    /// The exactness properties compare the best score only: random blobs with small
+    /// harmonics can be near-symmetric, and the default tie rule (prefer the smallest
+    /// rotation within 1% of the best score) then legitimately picks a twin. The tie
+    /// rule has its own tests (symmetric shapes, in the Python suite).
+    const EXACT: Option<f64> = Some(1e-9);
+
     /// Harmonics 2..6 all present (|a_h|, |b_h| in [0.03, 0.12]): no rotational symmetry.
     fn coefs() -> impl Strategy<Value = Vec<(f64, f64)>> {
         let c = || (0.03f64..0.12, proptest::bool::ANY).prop_map(|(m, s)| if s { m } else { -m });
@@ -530,7 +536,7 @@ mod tests {
             let cur = roll(&map_affine(&d, [[co, -si], [si, co]], [tx, ty]), (n - s) % n);
             // cur[m] = T(d[m - s]) so desired[m] ↔ current[m + s].
             for method in [ShiftMethod::Affine, ShiftMethod::Similarity, ShiftMethod::Phase] {
-                let e = estimate_shift(&cur, &d, method, true, None)
+                let e = estimate_shift(&cur, &d, method, true, EXACT)
                     .map_err(|e| TestCaseError::fail(e.to_string()))?;
                 prop_assert_eq!(e.shift, s, "method {:?}", method);
                 // similarity and phase scores are symmetric about an exact integer optimum;
@@ -550,7 +556,7 @@ mod tests {
             let d = blob(&c, n, 0.0);
             let s = s % n;
             let cur = roll(&map_affine(&d, [[a.0, a.1], [a.2, a.3]], [0.3, -0.1]), (n - s) % n);
-            let e = estimate_shift(&cur, &d, ShiftMethod::Affine, true, None)
+            let e = estimate_shift(&cur, &d, ShiftMethod::Affine, true, EXACT)
                 .map_err(|e| TestCaseError::fail(e.to_string()))?;
             prop_assert_eq!(e.shift, s);
             prop_assert!(e.score > 1.0 - 1e-9);
@@ -561,9 +567,9 @@ mod tests {
             let d = blob(&c, n, 0.0);
             let (s, r) = (s % n, r % n);
             let cur = roll(&map_affine(&d, [[0.9, 0.2], [-0.1, 1.1]], [0.0, 0.0]), s);
-            let e1 = estimate_shift(&cur, &d, ShiftMethod::Affine, false, None)
+            let e1 = estimate_shift(&cur, &d, ShiftMethod::Affine, false, EXACT)
                 .map_err(|e| TestCaseError::fail(e.to_string()))?;
-            let e2 = estimate_shift(&roll(&cur, r), &d, ShiftMethod::Affine, false, None)
+            let e2 = estimate_shift(&roll(&cur, r), &d, ShiftMethod::Affine, false, EXACT)
                 .map_err(|e| TestCaseError::fail(e.to_string()))?;
             prop_assert_eq!((e1.shift + n - r) % n, e2.shift);
         }
