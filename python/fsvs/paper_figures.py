@@ -35,8 +35,6 @@ from typing import Any, Optional, Sequence, Union
 import numpy as np
 import numpy.typing as npt
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from ._fsvs import (
@@ -47,6 +45,7 @@ from ._fsvs import (
     taylor_warp,
     warp_rotation,
 )
+from .plots import _closed, _new_figure, _save
 from .scenario import (
     Camera,
     Scenario,
@@ -84,24 +83,7 @@ FIG1_TAYLOR_DEG = 10.0
 FIG1_AXES = "xz"
 FIG1_MODEL = "rotation"
 
-_DPI = 110
 _ORDER_STYLES = {1: ("tab:orange", "--"), 2: ("tab:green", "-.")}
-
-
-def _new_figure(width: float, height: float) -> Figure:
-    figure = Figure(figsize=(width, height), dpi=_DPI)
-    FigureCanvasAgg(figure)
-    return figure
-
-
-def _save(figure: Figure, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=_DPI)
-    return path
-
-
-def _closed(points: Array) -> Array:
-    return np.vstack([points, points[:1]])
 
 
 def _builtin(name: str) -> dict[str, Any]:
