@@ -240,7 +240,7 @@ pub fn interaction_matrix(
     let mut out = DMatrix::zeros(2 * points.len(), 6);
     fill_interaction(points, depths, &mut out);
     // finite points can still overflow an entry: 1 + y² for |y| > 1.3e154, x/Z, ...
-    if out.iter().any(|v| !v.is_finite()) {
+    if out.as_slice().iter().any(|v| !v.is_finite()) {
         return Err(InteractionError::NotFinite);
     }
     Ok(out)
