@@ -18,6 +18,7 @@ use fsvs_core::laws::{
     PathOptions, Pbvs, RotationSource, StraightLineServo,
 };
 use fsvs_core::moments::Plane;
+use fsvs_core::registration::{ContourRegistration, RegistrationOptions};
 use fsvs_core::rotation::{Axes, RotationEstimator, RotationModel, RotationOptions};
 use fsvs_core::shift::{ShiftEstimator, ShiftMethod};
 use fsvs_core::Point2;
@@ -40,6 +41,18 @@ fn target(n: usize) -> Vec<[f64; 3]> {
     (0..n)
         .map(|i| {
             let t = std::f64::consts::TAU * i as f64 / n as f64;
+            let r = 0.08
+                * (1.0 + 0.2 * (2.0 * t).cos() + 0.1 * (3.0 * t).sin() + 0.05 * (5.0 * t).cos());
+            [r * t.cos(), r * t.sin(), 0.0]
+        })
+        .collect()
+}
+
+/// The target of [`target`] sampled from the angle `phase` on (another sampling).
+fn target_from(n: usize, phase: f64) -> Vec<[f64; 3]> {
+    (0..n)
+        .map(|i| {
+            let t = phase + std::f64::consts::TAU * i as f64 / n as f64;
             let r = 0.08
                 * (1.0 + 0.2 * (2.0 * t).cos() + 0.1 * (3.0 * t).sin() + 0.05 * (5.0 * t).cos());
             [r * t.cos(), r * t.sin(), 0.0]
@@ -201,5 +214,32 @@ fn bench_laws(cr: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_pieces, bench_laws);
+/// Registration without correspondences: `projected` (the current view of the same
+/// target points, rolled by 17) and `resampled` (the current view of another
+/// sampling of the outline, starting 0.37 rad later: no point corresponds).
+fn bench_registration(cr: &mut Criterion) {
+    let mut g = cr.benchmark_group("registration");
+    for &n in &SIZES[..5] {
+        let (d, _, c) = views(n);
+        let current_pose =
+            pose_to_matrix(&[0.03, -0.02, 1.15, 8.0, -6.0, 20.0]).unwrap_or_default();
+        let (other, _) = project_points(&current_pose, &target_from(n, 0.37)).unwrap_or_default();
+        g.throughput(Throughput::Elements(n as u64));
+        let Some(mut reg) = ok(
+            ContourRegistration::new(&d, RegistrationOptions::default()),
+            "registration",
+            n,
+        ) else {
+            continue;
+        };
+        for (name, cur) in [("projected", &c), ("resampled", &other)] {
+            g.bench_with_input(BenchmarkId::new(name, n), cur, |b, c| {
+                b.iter(|| reg.register(black_box(c)))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_pieces, bench_laws, bench_registration);
 criterion_main!(benches);

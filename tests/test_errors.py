@@ -651,11 +651,8 @@ BAD_INPUTS += [
 # (callable, args, expected exception(s), substring, what happens instead).
 # A tuple of exceptions means either class is acceptable once fixed. They run as
 # strict xfails: a fix shows up as XPASS(strict), and the row then moves up into
-# BAD_INPUTS. Two groups are open:
+# BAD_INPUTS. One group is open:
 #
-# * SHIFT: a collinear or constant *current* contour is accepted by the shift
-#   search and the law built on it (a collinear/constant *desired* is rejected).
-#   To be fixed in crates/fsvs-core/src/shift.rs (lead).
 # * PYTYPE: a scalar argument of the wrong Python type raises PyO3's TypeError
 #   (or a plain ValueError) from argument extraction, not an FsvsError that names
 #   the argument. Known open item of the bindings.
@@ -671,52 +668,20 @@ _NC_DEPTH_BUG = (
     "CorrespondenceFreeIBVS raises InteractionError 'depth has 28 entries but there "
     "are 32 points')",
 )
-SHIFT = "open (shift.rs): "
+# Constant and collinear current contours have no correspondence to find: the
+# shift search and the correspondence-free law reject them (they were accepted
+# before the fix of the shift search's degeneracy check).
+BAD_INPUTS += [
+    (F.estimate_shift, (COLLINEAR, D), ContourError, "current"),
+    (F.shift_scores, (COLLINEAR, D), ContourError, "current"),
+    (F.estimate_shift, (FLAT, D), ContourError, "current"),
+    (F.shift_scores, (FLAT, D), ContourError, "current"),
+    (cf_velocity, (FLAT,), ContourError, "current"),
+    (cf_velocity, (COLLINEAR,), ContourError, "current"),
+]
+
 PYTYPE = "open (bindings, argument extraction): "
 KNOWN_BUGS: list = [
-    (
-        F.estimate_shift,
-        (COLLINEAR, D),
-        ContourError,
-        "current",
-        SHIFT + "accepted: returns a meaningless shift with score 0",
-    ),
-    (
-        F.shift_scores,
-        (COLLINEAR, D),
-        ContourError,
-        "current",
-        SHIFT + "accepted: every score is 0",
-    ),
-    (
-        F.estimate_shift,
-        (FLAT, D),
-        ContourError,
-        "current",
-        SHIFT + "accepted: all points equal to 0.02 leave ~1e-36 of rounding energy after "
-        "centring, which passes the 'energy > 0' test (np.ones is rejected)",
-    ),
-    (
-        F.shift_scores,
-        (FLAT, D),
-        ContourError,
-        "current",
-        SHIFT + "accepted (same as estimate_shift with a constant current)",
-    ),
-    (
-        cf_velocity,
-        (FLAT,),
-        ContourError,
-        "current",
-        SHIFT + "accepted: a velocity from a meaningless shift",
-    ),
-    (
-        cf_velocity,
-        (COLLINEAR,),
-        ContourError,
-        "current",
-        SHIFT + "accepted: a velocity from a meaningless shift (score 0)",
-    ),
     *([] if NCIBVS is None else [_NC_DEPTH_BUG]),
     (
         F.fractional_shift,

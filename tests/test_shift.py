@@ -1,11 +1,12 @@
 """The cyclic-shift search: exactness, perspective, equivariance, sub-sample, brute force.
 
-Convention (DESIGN.md): estimate_shift(current, desired).shift = s with
+Convention (docs/conventions.md): estimate_shift(current, desired).shift = s with
 desired[m] <-> current[(m + s) % N], i.e. np.roll(current, -s, axis=0) is
 aligned with desired. Test contours are smooth blobs with harmonics 2..6 whose
 |a_h|, |b_h| are all in [0.05, 0.12], so they have no symmetry (weak odd
-harmonics can still leave a 180-degree near-twin inside the default 1% tie
-tolerance: see test_similarity_exact_for_a_large_rotation_with_the_default_tolerance).
+harmonics can leave a 180-degree near-twin that explains 99% of the energy: the
+tie rule judges the unexplained residual, see
+test_similarity_exact_for_a_large_rotation_with_the_default_tolerance).
 
 Measured on the current core (recorded here and in the report; 2000-case
 numpy sweeps with seed 99, plus the 200-case sweeps below):
@@ -81,9 +82,9 @@ similarity_args = (
 
 
 @SETTINGS
-@given(*similarity_args[:3], st.floats(-math.pi / 2, math.pi / 2), *similarity_args[3:])
+@given(*similarity_args[:3], st.floats(-math.pi, math.pi), *similarity_args[3:])
 def test_all_methods_exact_for_similarity_maps(coefs, n, s, angle, log_scale, t):
-    """Default tie tolerance, rotations within +-90 degrees (see the xfail below for more)."""
+    """Default tie tolerance, any in-plane rotation."""
     _check_similarity(coefs, n, s, angle, log_scale, t)
 
 
@@ -95,14 +96,11 @@ def test_all_methods_exact_for_any_rotation_with_a_tight_tie_tolerance(
     _check_similarity(coefs, n, s, angle, log_scale, t, tie_tolerance=1e-9)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="core (tie-break): with the default tie_tolerance 0.01 the 'similarity' search "
-    "returns the 180-degree near-twin (score 0.990, rotation -65.4 deg) of an asymmetric "
-    "blob rotated by 114.6 deg instead of the exact match (score 1.0): the tolerance is "
-    "applied to |rho|, i.e. ~2% of residual energy, looser than DESIGN's ~1% for affine",
-)
 def test_similarity_exact_for_a_large_rotation_with_the_default_tolerance():
+    """The 180-degree near-twin of this blob keeps |rho| = 0.990 of the exact match, i.e.
+    it leaves 2% of the energy unexplained against 0: the tie is judged on the
+    unexplained energy 1 - |rho|^2, so the exact match wins (a tie on |rho| within 1%
+    took the twin)."""
     coefs = np.array(
         [[-0.0625, -0.0625], [-0.05, -0.05], [-0.0625, -0.0625], [-0.05078125, -0.05078125]]
         + [[-0.0625, -0.0625]]
@@ -411,26 +409,49 @@ def test_flower_rotation_is_reduced_to_the_smallest_twin(deg, s):
         )
 
 
-def test_tie_tolerance_controls_which_twin_wins():
-    # a flower with a small 1-fold bump: the true shift scores 1, its twins ~0.9967
+def test_tie_band_is_relative_to_the_unexplained_residual():
+    """A flower with a small one-fold bump is not symmetric: its twins score 0.9967, i.e.
+    they leave 0.33% of the energy unexplained where the true shift leaves none. Judged
+    on the residual, no band ties them (the old rule, 1% of the score, took the -32
+    degree twin). An exactly symmetric flower ties its twins at any band, and a band of
+    0 still ties them (the rounding floor)."""
     d = flower(100, eps=0.1)
     cur = roll_current(apply_affine(d, rot2(math.radians(40)), (0, 0)), 7)
     q = fsvs.shift_scores(cur, d)
     assert q[7] == pytest.approx(1.0, abs=1e-12)
     assert 0.99 < q[87] < 0.999
-    default = fsvs.estimate_shift(cur, d)  # tolerance 1%: the smaller rotation (-32 deg) wins
-    assert default.shift == 87 and default.rotation_deg == pytest.approx(-32.0, abs=0.5)
-    tight = fsvs.estimate_shift(cur, d, tie_tolerance=1e-3)
-    assert tight.shift == 7 and tight.rotation_deg == pytest.approx(40.0, abs=1e-6)
+    for tol in (None, 0.0, 0.5, 0.99):
+        e = fsvs.estimate_shift(cur, d, tie_tolerance=tol)
+        assert e.shift == 7 and e.rotation_deg == pytest.approx(40.0, abs=1e-6), tol
+        assert e.ties == 1
+    sym = flower(100)
+    cur = roll_current(apply_affine(sym, rot2(math.radians(40)), (0, 0)), 7)
+    for tol in (None, 0.0):
+        e = fsvs.estimate_shift(cur, sym, tie_tolerance=tol)
+        assert e.ties == 5
+        assert e.rotation_deg == pytest.approx(40.0 - 72.0, abs=1e-6)
+        assert e.shift == (7 - 20) % 100
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="core: the phase-correlation score of a perfect match is not 1 (documented "
-    "'score in [0, 1] (1 = perfect)'): |IFFT(R/(|R|+eps))|/(N-1) counts the bins that "
-    "eps suppresses, so a band-limited contour scores ~(2K+1)/(N-1) (0.12 for a blob, "
-    "0.03 for the flower)",
-)
+def test_twins_under_noise_tie_and_a_near_twin_does_not():
+    """The measured scale of the band: with 0.5 px of noise (f = 800 px) the twins of a
+    5-fold flower leave residuals within a few percent of each other and tie; the
+    second-best optimum of an asymmetric blob leaves more than 1.1x the best one's."""
+    rng = np.random.default_rng(11)
+    sigma = 0.5 / 800
+    sym = 0.1 * flower(100)
+    cur = apply_affine(sym, rot2(math.radians(100)), (0.01, 0.0))
+    cur = roll_current(cur + rng.normal(0, sigma, cur.shape), 3)
+    e = fsvs.estimate_shift(cur, sym)
+    assert e.ties == 5
+    assert e.rotation_deg == pytest.approx(100.0 - 72.0, abs=1.0)
+    d = blob(random_coefs(rng), 100, size=0.1)
+    cur = apply_affine(d, rot2(math.radians(150)), (0.01, 0.0))
+    cur = roll_current(cur + rng.normal(0, sigma, cur.shape), 3)
+    e = fsvs.estimate_shift(cur, d)
+    assert e.ties == 1 and e.shift == 3
+
+
 def test_phase_score_of_a_perfect_match_is_one():
     rng = np.random.default_rng(3)
     d = blob(random_coefs(rng), 100)

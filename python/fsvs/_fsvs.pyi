@@ -28,6 +28,7 @@ __all__ = [
     "CameraError",
     "CameraIntrinsics",
     "ContourError",
+    "ContourRegistration",
     "CorrespondenceFreeIBVS",
     "FourierIBVS",
     "FsvsError",
@@ -41,6 +42,8 @@ __all__ = [
     "PBVS",
     "PathError",
     "PathFollowingServo",
+    "Registration",
+    "RegistrationError",
     "RotationError",
     "RotationEstimate",
     "ShiftError",
@@ -50,6 +53,8 @@ __all__ = [
     "contour_area",
     "contour_centroid",
     "contour_normals",
+    "contour_pose",
+    "decompose_homography",
     "estimate_homography",
     "estimate_rotation",
     "estimate_shift",
@@ -64,12 +69,14 @@ __all__ = [
     "pose_to_matrix",
     "project_points",
     "pseudo_inverse",
+    "register_contours",
     "resample_contour",
     "se3_exp",
     "se3_log",
     "shift_scores",
     "so3_exp",
     "so3_log",
+    "target_plane",
     "taylor_warp",
     "warp_rotation",
 ]
@@ -106,6 +113,9 @@ class MomentError(FsvsError):
 class PathError(FsvsError):
     """Path following got invalid waypoints, tolerances or weight bounds."""
 
+class RegistrationError(FsvsError):
+    """Invalid registration option, or no homography between the contours."""
+
 # --- camera -----------------------------------------------------------------
 
 @final
@@ -140,6 +150,7 @@ class ShiftEstimate:
     offset: float
     score: float
     rotation_deg: float
+    ties: int
     method: str
     def __repr__(self) -> str: ...
 
@@ -163,6 +174,61 @@ def matrix_to_pose(matrix: _Array) -> _F64: ...
 def project_points(cMo: _Array, points: _Array) -> tuple[_F64, _F64]: ...
 def warp_rotation(points: _Array, rotation: _Array) -> _F64: ...
 def estimate_homography(current: _Array, desired: _Array) -> _F64: ...
+def decompose_homography(
+    homography: _Array, normal: _Array, distance: float
+) -> tuple[_F64, _F64]: ...
+def target_plane(cMo: _Array) -> _F64: ...
+
+# --- registration without correspondences ---------------------------------------
+
+@final
+class Registration:
+    shift: int
+    offset: float
+    rms: float
+    iterations: int
+    ties: int
+    candidates: int
+    rotation_deg: float
+    reversed: bool
+    @property
+    def homography(self) -> _F64: ...
+    def __repr__(self) -> str: ...
+
+@final
+class ContourRegistration:
+    n_points: int
+    def __new__(
+        cls,
+        desired: _Array,
+        *,
+        candidates: Optional[int] = None,
+        max_iterations: Optional[int] = None,
+        tolerance: float = 1e-10,
+        tie_tolerance: Optional[float] = None,
+    ) -> ContourRegistration: ...
+    def register(self, current: _Array) -> Registration: ...
+    def pose(self, current: _Array, desired_plane: _Array) -> _F64: ...
+
+def register_contours(
+    current: _Array,
+    desired: _Array,
+    *,
+    candidates: Optional[int] = None,
+    max_iterations: Optional[int] = None,
+    tolerance: float = 1e-10,
+    tie_tolerance: Optional[float] = None,
+) -> Registration: ...
+def contour_pose(
+    current: _Array,
+    desired: _Array,
+    desired_plane: _Array,
+    *,
+    candidates: Optional[int] = None,
+    max_iterations: Optional[int] = None,
+    tolerance: float = 1e-10,
+    tie_tolerance: Optional[float] = None,
+) -> _F64: ...
 
 # --- interaction ---------------------------------------------------------------
 

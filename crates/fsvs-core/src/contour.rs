@@ -132,15 +132,54 @@ pub fn check_points(points: &[Point2], name: &'static str) -> Result<(), Contour
 /// Full validation: [`check_points`] plus a non-degenerate area
 /// (`|A| > 1e-10 · d²`, `d` the bounding-box diagonal). Returns the signed area.
 pub fn validate(points: &[Point2], name: &'static str) -> Result<f64, ContourError> {
-    check_points(points, name)?;
+    if points.len() < MIN_POINTS {
+        return Err(ContourError::TooFewPoints {
+            name,
+            min: MIN_POINTS,
+            got: points.len(),
+        });
+    }
+    // One pass for finiteness, the bounding box and the area about the first point,
+    // then the area about the mean (`signed_area`). This runs once per control step.
+    let o = points[0];
+    let term =
+        |a: &Point2, b: &Point2| (a[0] - o[0]) * (b[1] - o[1]) - (b[0] - o[0]) * (a[1] - o[1]);
+    let (mut x0, mut y0, mut x1, mut y1) = (o[0], o[1], o[0], o[1]);
+    let mut finite = true;
+    let mut twice0 = 0.0;
+    for w in points.windows(2) {
+        let p = w[1];
+        finite &= p[0].is_finite() & p[1].is_finite();
+        // plain comparisons (finiteness is checked): no NaN-aware min/max needed
+        if p[0] < x0 {
+            x0 = p[0];
+        }
+        if p[0] > x1 {
+            x1 = p[0];
+        }
+        if p[1] < y0 {
+            y0 = p[1];
+        }
+        if p[1] > y1 {
+            y1 = p[1];
+        }
+        twice0 += term(&w[0], &w[1]);
+    }
+    if !(finite && o[0].is_finite() && o[1].is_finite()) {
+        // names the first non-finite point
+        check_points(points, name)?;
+    }
+    if let (Some(last), Some(first)) = (points.last(), points.first()) {
+        twice0 += term(last, first);
+    }
+    let area0 = 0.5 * twice0;
     let area = signed_area(points);
-    let extent = bbox_diagonal(points);
+    let extent = (x1 - x0).hypot(y1 - y0);
     // The area about the mean carries the rounding of the mean (about |m|·ε per
     // coordinate): far from the origin (|p| ≫ extent) that alone can pass for an
     // area, e.g. 101 points on the line y = 1e155 (found by fuzzing). About the
     // first point, equal coordinates give exact zero differences; a contour must
     // pass the test both ways, with the same orientation.
-    let area0 = signed_area_about(points, points[0]);
     if !(area.is_finite() && area0.is_finite()) {
         // found by fuzzing: a triangle of legs 1e155 passed with area = inf
         return Err(ContourError::TooLarge { name, extent });
@@ -197,28 +236,25 @@ pub fn mean(points: &[Point2]) -> Point2 {
 /// Signed shoelace area `A = ½ Σ (x_n y_{n+1} − x_{n+1} y_n)` (units²), computed
 /// about the mean for accuracy far from the origin.
 pub fn signed_area(points: &[Point2]) -> f64 {
-    let n = points.len();
-    if n < 3 {
+    if points.len() < 3 {
         return 0.0;
     }
-    let m = mean(points);
-    let mut twice = 0.0;
-    for i in 0..n {
-        let a = points[i];
-        let b = points[(i + 1) % n];
-        twice += (a[0] - m[0]) * (b[1] - m[1]) - (b[0] - m[0]) * (a[1] - m[1]);
-    }
-    0.5 * twice
+    signed_area_about(points, mean(points))
 }
 
 /// The shoelace area computed about the point `o` (`A` for any `o` in exact arithmetic).
+///
+/// One pass over consecutive pairs, then the closing segment `p_{N−1} → p_0`
+/// (no per-point `(i + 1) % N`: this runs once per control step).
 fn signed_area_about(points: &[Point2], o: Point2) -> f64 {
-    let n = points.len();
+    let term =
+        |a: &Point2, b: &Point2| (a[0] - o[0]) * (b[1] - o[1]) - (b[0] - o[0]) * (a[1] - o[1]);
     let mut twice = 0.0;
-    for i in 0..n {
-        let a = points[i];
-        let b = points[(i + 1) % n];
-        twice += (a[0] - o[0]) * (b[1] - o[1]) - (b[0] - o[0]) * (a[1] - o[1]);
+    for w in points.windows(2) {
+        twice += term(&w[0], &w[1]);
+    }
+    if let (Some(last), Some(first)) = (points.last(), points.first()) {
+        twice += term(last, first);
     }
     0.5 * twice
 }

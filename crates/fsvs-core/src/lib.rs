@@ -10,6 +10,7 @@
 //! * [`geometry`]: SE(3)/SO(3) exponential and logarithm, projection, homographies;
 //! * [`interaction`]: the point interaction matrix, pseudo-inverses, DOF masks;
 //! * [`moments`]: region moments of a contour, Tahri–Chaumette features and their interaction matrix;
+//! * [`registration`]: homography and pose between two contours without correspondences;
 //! * [`rotation`]: the Fourier–Taylor rotation estimate (paper §3.2, Algorithm 2);
 //! * [`laws`]: the control laws (IBVS, Fourier IBVS, correspondence-free IBVS,
 //!   straight-line servo, path following).
@@ -28,6 +29,7 @@ pub mod interaction;
 pub mod laws;
 mod linalg;
 pub mod moments;
+pub mod registration;
 pub mod rotation;
 pub mod shift;
 

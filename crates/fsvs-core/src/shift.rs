@@ -2,34 +2,66 @@
 //!
 //! Convention: the estimate `s` means `desired[m]` corresponds to
 //! `current[(m + s) mod N]`, i.e. `numpy.roll(current, -s, axis=0)` is aligned
-//! with `desired`. With centred contours `c̃`, `d̃` (mean removed), three scores
-//! are computed for all `N` shifts at once with FFTs (O(N log N)):
+//! with `desired`. With centred contours `c̃`, `d̃` (mean removed, scaled to unit
+//! energy: every score is scale-invariant, so contours at 1e±100 work), three
+//! scores are computed for all `N` shifts at once with FFTs (O(N log N)):
 //!
 //! * `similarity`: `q(s) = |ρ(s)| / (‖c̃‖‖d̃‖)` with `ρ = IFFT(C·conj(D))/N`, the
 //!   complex cross-correlation (exact under rotation + scale + translation);
-//! * `phase`: `q(s) = |IFFT(R/(|R|+ε))| / (N−1)`, `R = C·conj(D)`, `R₀ = 0`
-//!   (phase-only correlation, the robust form of the paper's eqs. 3–5);
+//! * `phase`: `q(s) = |IFFT(w·R/|R|)| / Σ_k w_k`, `R = C·conj(D)`, `R₀ = 0`,
+//!   `w_k = |R_k|/(|R_k| + ε)` (phase-only correlation, the robust form of the
+//!   paper's eqs. 3–5; bins without energy do not vote, so a perfect match scores 1);
 //! * `affine` (default): `q(s) = 1 − r(s)/‖c̃‖²` with the least-squares residual of
 //!   the best 2×2 map `r(s) = ‖c̃‖² − tr(M(s) G⁻¹ M(s)ᵀ)`, `M(s) = Σ_m c̃_{m+s} d̃_mᵀ`
 //!   (four circular cross-correlations) and `G = Σ d̃ d̃ᵀ`; mirrors
 //!   (`det M ≤ 0`) score 0.
 //!
-//! All scores lie in `[0, 1]`, higher is better. Among the local maxima within
-//! `tie_tolerance` of the best (symmetric shapes), the one whose implied
-//! in-plane rotation is smallest wins. A parabola through `q(s−1), q(s), q(s+1)`
-//! gives the sub-sample offset.
+//! All scores lie in `[0, 1]`, higher is better. Each score has an *unexplained
+//! residual* `u(s) ∈ [0, 1]`: `1 − q²` for `similarity` (the energy fraction the
+//! best similarity leaves, `1 − |ρ|²/(‖c̃‖²‖d̃‖²)`), `1 − q` for `affine` and
+//! `phase`. Tie rule (symmetric shapes): a local optimum ties with the best one
+//! when `u(s) ≤ (1 + τ)·u_best + u_floor` (`τ` = `tie_tolerance`, default
+//! [`DEFAULT_TIE_TOLERANCE`]; `u_floor` = [`TIE_FLOOR`], the rounding level of the
+//! FFT correlations, not a noise floor); among the tied optima the smallest
+//! implied in-plane rotation wins. For a smooth asymmetric shape the second-best
+//! optimum leaves well over 1.1× the best residual even with 0.5 px noise, while
+//! the twins of a shape sampled with its symmetry leave 1.00× (`docs/conventions.md`).
+//! A parabola through `q(s−1), q(s), q(s+1)` gives the sub-sample offset.
 
 use std::str::FromStr;
 
 use num_complex::Complex64;
 use thiserror::Error;
 
-use crate::contour::{check_points, validate, ContourError};
+use crate::contour::{validate, ContourError};
 use crate::descriptors::{to_complex, FftPair};
 use crate::Point2;
 
-/// Default relative tie tolerance between near-optimal shifts (1% of the score range).
-pub const DEFAULT_TIE_TOLERANCE: f64 = 0.01;
+/// Default relative tie band `τ` on the unexplained residual: a local optimum ties
+/// with the best when its residual is at most 5% larger (plus [`TIE_FLOOR`]).
+pub const DEFAULT_TIE_TOLERANCE: f64 = 0.05;
+
+/// Absolute part of the tie band, in units of the normalized residual: the
+/// rounding level of the FFT correlations (the scores match a brute-force least
+/// squares to about 1e-12), so that exact twins (residual ≈ 0) still tie.
+pub const TIE_FLOOR: f64 = 1e-10;
+
+/// Affine candidates re-ranked by the projective residual: the local optima whose
+/// affine residual is at most this many times the best one's.
+pub const CANDIDATE_FACTOR: f64 = 4.0;
+
+/// Most affine candidates re-ranked by the projective residual.
+pub const MAX_RERANK: usize = 8;
+
+/// Most single-sample steps of the projective descent from an affine candidate.
+const MAX_DESCENT: usize = 4;
+
+/// A lone affine candidate skips the projective descent when its residual is at
+/// most this many times the residual's rise to the neighbouring shifts. Measured on
+/// 36 000 perspective views of random blobs (tilt ≤ 50°, in-plane ±180°, half with
+/// 0.5 px noise): every affine optimum two or more samples off the truth had a
+/// ratio of 23 or more; at most 4, half the views skip the descent.
+const DESCENT_GATE: f64 = 4.0;
 
 /// Errors of the shift search.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -101,6 +133,9 @@ pub struct ShiftEstimate {
     pub score: f64,
     /// In-plane rotation implied by the chosen shift, radians (positive from x towards y).
     pub rotation: f64,
+    /// How many local optima tied with the best one (1 for an asymmetric shape; the
+    /// number of twins of a symmetric one).
+    pub ties: usize,
 }
 
 /// A reusable shift search against one desired contour: the desired spectra
@@ -120,6 +155,16 @@ pub struct ShiftEstimator {
     kern_y: Vec<Complex64>,
     d_energy: f64,
     g_inv: [[f64; 2]; 2],
+    /// Monomials `(x², xy, y², x, y)` of the centred unit-energy desired points
+    /// (the projective re-ranking).
+    d_mono: Vec<[f64; 6]>,
+    /// Mean and scale of the desired contour's normalization (`(p − mean)·scale`).
+    d_frame: (Point2, f64),
+    /// The same for the current contour of the last call.
+    c_frame: (Point2, f64),
+    /// Centred unit-energy current points of the last call, twice over
+    /// (`c2[i] = c2[i + N]`: the points from any shift on are one straight slice).
+    c2: Vec<Point2>,
     buf_c: Vec<Complex64>,
     buf_a: Vec<Complex64>,
     buf_b: Vec<Complex64>,
@@ -140,7 +185,19 @@ impl ShiftEstimator {
         let n = desired.len();
         let mut fft = FftPair::new(n);
         let m = crate::contour::mean(desired);
-        let centred: Vec<Point2> = desired.iter().map(|p| [p[0] - m[0], p[1] - m[1]]).collect();
+        // Centred and scaled to unit energy (every score is scale-invariant): the
+        // correlations and `det G` stay representable for contours at 1e±100.
+        let scale = unit_energy_scale(desired.iter().map(|p| [p[0] - m[0], p[1] - m[1]])).ok_or(
+            ShiftError::Contour(ContourError::Degenerate {
+                name: "desired",
+                area: crate::contour::signed_area(desired),
+                extent: 0.0,
+            }),
+        )?;
+        let centred: Vec<Point2> = desired
+            .iter()
+            .map(|p| [(p[0] - m[0]) * scale, (p[1] - m[1]) * scale])
+            .collect();
         let mut d_spec = vec![Complex64::new(0.0, 0.0); n];
         to_complex(&centred, &mut d_spec);
         fft.forward(&mut d_spec);
@@ -160,8 +217,8 @@ impl ShiftEstimator {
         if !(det > 0.0 && det.is_finite()) {
             return Err(ShiftError::Contour(ContourError::Degenerate {
                 name: "desired",
-                area: 0.0,
-                extent: (gxx + gyy).sqrt(),
+                area: crate::contour::signed_area(desired),
+                extent: (gxx + gyy).sqrt() / scale,
             }));
         }
         let g_inv = [[gyy / det, -gxy / det], [-gxy / det, gxx / det]];
@@ -174,6 +231,13 @@ impl ShiftEstimator {
             kern_y,
             d_energy: gxx + gyy,
             g_inv,
+            d_frame: (m, scale),
+            c_frame: ([0.0, 0.0], 1.0),
+            d_mono: centred
+                .iter()
+                .map(|&[x, y]| [x * x, x * y, y * y, x, y, 0.0])
+                .collect(),
+            c2: vec![[0.0; 2]; 2 * n],
             buf_c: vec![Complex64::new(0.0, 0.0); n],
             buf_a: vec![Complex64::new(0.0, 0.0); n],
             buf_b: vec![Complex64::new(0.0, 0.0); n],
@@ -185,7 +249,8 @@ impl ShiftEstimator {
         })
     }
 
-    /// Sets the tie tolerance (in score units, default 0.01) for symmetric shapes.
+    /// Sets the relative tie band `τ` on the unexplained residual (default
+    /// [`DEFAULT_TIE_TOLERANCE`]) for symmetric shapes.
     pub fn set_tie_tolerance(&mut self, tol: f64) -> Result<(), ShiftError> {
         if !(tol.is_finite() && (0.0..1.0).contains(&tol)) {
             return Err(ShiftError::BadTolerance(tol));
@@ -243,7 +308,7 @@ impl ShiftEstimator {
             });
         }
         if checked {
-            check_points(current, "current")?;
+            validate(current, "current")?;
         }
         let n = self.n;
         let nf = n as f64;
@@ -254,13 +319,29 @@ impl ShiftEstimator {
             c_energy += x * x + y * y;
             *b = Complex64::new(x, y);
         }
-        if !(c_energy > 0.0 && c_energy.is_finite()) {
-            return Err(ShiftError::Contour(ContourError::Degenerate {
-                name: "current",
-                area: 0.0,
-                extent: c_energy.sqrt(),
-            }));
+        // Unit energy (the scores are scale-invariant): keeps `det M` and the
+        // products below representable for contours at 1e±100. The energy itself
+        // over- or underflows only beyond about 1e±145; then scale by the largest
+        // coordinate first.
+        let scale = if c_energy > 1e-290 && c_energy < 1e290 {
+            1.0 / c_energy.sqrt()
+        } else {
+            unit_energy_scale(self.buf_c.iter().map(|z| [z.re, z.im])).ok_or(
+                ShiftError::Contour(ContourError::Degenerate {
+                    name: "current",
+                    area: crate::contour::signed_area(current),
+                    extent: c_energy.sqrt(),
+                }),
+            )?
+        };
+        let (first, second) = self.c2.split_at_mut(n);
+        for ((b, p), p2) in self.buf_c.iter_mut().zip(first).zip(second) {
+            *b *= scale;
+            *p = [b.re, b.im];
+            *p2 = *p;
         }
+        self.c_frame = (m, scale);
+        let c_energy = 1.0;
         self.fft.forward(&mut self.buf_c);
         self.buf_c[0] = Complex64::new(0.0, 0.0);
         match self.method {
@@ -296,11 +377,15 @@ impl ShiftEstimator {
                 }
                 let eps = 1e-6 * max_mag + f64::MIN_POSITIVE;
                 self.buf_a[0] = Complex64::new(0.0, 0.0);
+                // Each bin votes with weight w_k = |R_k|/(|R_k| + ε) ≤ 1; the score is
+                // normalized by the total vote, so a perfect match scores 1.
+                let mut votes = 0.0;
                 for (z, &mag) in self.buf_a.iter_mut().zip(&self.quality).skip(1) {
                     *z /= mag + eps;
+                    votes += mag / (mag + eps);
                 }
                 self.fft.inverse(&mut self.buf_a);
-                let norm = 1.0 / (nf - 1.0);
+                let norm = 1.0 / votes.max(f64::MIN_POSITIVE);
                 for ((q, rv), &a) in self
                     .quality
                     .iter_mut()
@@ -355,6 +440,12 @@ impl ShiftEstimator {
         Ok(())
     }
 
+    /// Scores every shift for a `current` the caller has already validated (the
+    /// candidates are then read with [`Self::projective_candidates`]).
+    pub(crate) fn score_prechecked(&mut self, current: &[Point2]) -> Result<(), ShiftError> {
+        self.compute_scores(current, false)
+    }
+
     /// Estimates the shift of `current` against the desired contour.
     pub fn estimate(&mut self, current: &[Point2]) -> Result<ShiftEstimate, ShiftError> {
         self.compute_scores(current, true)?;
@@ -362,7 +453,7 @@ impl ShiftEstimator {
     }
 
     /// [`estimate`](Self::estimate) for a `current` the caller has already checked
-    /// (`check_points`): skips the second finiteness pass.
+    /// (`validate`: finite, `N ≥ 8`, non-degenerate): skips the second validation pass.
     pub(crate) fn estimate_prechecked(
         &mut self,
         current: &[Point2],
@@ -371,48 +462,63 @@ impl ShiftEstimator {
         Ok(self.select())
     }
 
+    /// The unexplained residual `u ∈ [0, 1]` of a score (see the module docs).
+    fn residual(&self, q: f64) -> f64 {
+        match self.method {
+            ShiftMethod::Similarity => 1.0 - q * q,
+            ShiftMethod::Affine | ShiftMethod::Phase => 1.0 - q,
+        }
+    }
+
+    /// Whether shift `s` is a local maximum of the scores (cyclic neighbours).
+    fn is_local_max(&self, s: usize) -> bool {
+        let (n, q) = (self.n, &self.quality);
+        let prev = q[if s == 0 { n - 1 } else { s - 1 }];
+        let next = q[if s + 1 == n { 0 } else { s + 1 }];
+        q[s] >= prev && q[s] >= next
+    }
+
+    /// The shifts of the highest-scoring local maxima of the last call, best first,
+    /// written to `out` (at most `out.len()` of them); returns how many were written.
+    /// Allocation-free (`O(N·out.len())`).
+    pub fn best_local_optima(&self, out: &mut [usize]) -> usize {
+        let q = &self.quality;
+        let mut count = 0;
+        for s in 0..self.n {
+            if !self.is_local_max(s) {
+                continue;
+            }
+            // insertion into the sorted prefix out[..count]
+            let mut pos = count;
+            while pos > 0 && q[out[pos - 1]] < q[s] {
+                pos -= 1;
+            }
+            if pos >= out.len() {
+                continue;
+            }
+            let end = count.min(out.len() - 1);
+            for k in (pos..end).rev() {
+                out[k + 1] = out[k];
+            }
+            out[pos] = s;
+            count = (count + 1).min(out.len());
+        }
+        count
+    }
+
     /// Picks the shift from the scores of the last `compute_scores`.
+    ///
+    /// Tie rule: the local optima whose unexplained residual is within
+    /// `u ≤ (1 + τ)·u_best + TIE_FLOOR` of the best one tie; among them the
+    /// smallest |implied rotation| wins. The affine method judges its candidates
+    /// by the projective residual ([`Self::select_projective`]).
     fn select(&self) -> ShiftEstimate {
         let n = self.n;
         let q = &self.quality;
-        let best = q.iter().copied().fold(f64::MIN, f64::max);
-        let threshold = best - self.tie_tolerance * best.max(f64::MIN_POSITIVE);
-        // Local maxima (cyclic neighbours) at or above the threshold; among them the
-        // smallest |rotation| wins, then the higher score. `atan2` is evaluated only
-        // for these candidates.
-        let mut chosen: Option<(usize, f64)> = None;
-        for s in 0..n {
-            let qs = q[s];
-            if !(qs >= threshold) {
-                continue;
-            }
-            let prev = q[if s == 0 { n - 1 } else { s - 1 }];
-            let next = q[if s + 1 == n { 0 } else { s + 1 }];
-            if qs >= prev && qs >= next {
-                let rs = self.rot_vec[s].arg().abs();
-                chosen = match chosen {
-                    None => Some((s, rs)),
-                    Some((c, rc)) => {
-                        if rs < rc - 1e-9 || ((rs - rc).abs() <= 1e-9 && qs > q[c]) {
-                            Some((s, rs))
-                        } else {
-                            Some((c, rc))
-                        }
-                    }
-                };
-            }
-        }
-        // A global maximum is always a local maximum, so `chosen` is set; fall back
-        // to the arg-max anyway rather than panic.
-        let s = chosen.map(|(c, _)| c).unwrap_or_else(|| {
-            q.iter()
-                .enumerate()
-                .fold(
-                    (0, f64::MIN),
-                    |(bi, bv), (i, &v)| if v > bv { (i, v) } else { (bi, bv) },
-                )
-                .0
-        });
+        let (s, ties) = match self.method {
+            ShiftMethod::Affine => self.select_projective(),
+            ShiftMethod::Similarity | ShiftMethod::Phase => self.select_by_score(),
+        };
         let mut delta = 0.0;
         if self.refine {
             let (ym, y0, yp) = (q[(s + n - 1) % n], q[s], q[(s + 1) % n]);
@@ -426,7 +532,279 @@ impl ShiftEstimator {
             offset: s as f64 + delta,
             score: q[s],
             rotation: self.rot_vec[s].arg(),
+            ties: ties.max(1),
         }
+    }
+
+    /// The tie rule on the scores themselves: `(shift, ties)`.
+    fn select_by_score(&self) -> (usize, usize) {
+        let n = self.n;
+        let q = &self.quality;
+        let best = q.iter().copied().fold(f64::MIN, f64::max);
+        let limit = self.residual(best) * (1.0 + self.tie_tolerance) + TIE_FLOOR;
+        // `atan2` is evaluated only for the tied candidates.
+        let mut chosen: Option<(usize, f64)> = None;
+        let mut ties = 0;
+        for s in 0..n {
+            if !(self.residual(q[s]) <= limit) || !self.is_local_max(s) {
+                continue;
+            }
+            ties += 1;
+            let rs = self.rot_vec[s].arg().abs();
+            chosen = match chosen {
+                None => Some((s, rs)),
+                Some((c, rc)) => {
+                    if rs < rc - 1e-9 || ((rs - rc).abs() <= 1e-9 && q[s] > q[c]) {
+                        Some((s, rs))
+                    } else {
+                        Some((c, rc))
+                    }
+                }
+            };
+        }
+        // A global maximum is always a local maximum, so `chosen` is set; fall back
+        // to the arg-max anyway rather than panic.
+        (chosen.map_or_else(|| argmax(q), |(c, _)| c), ties.max(1))
+    }
+
+    /// The affine method's selection. Under perspective the affine residual is
+    /// biased (its optimum can sit two samples off under a strong tilt) and can
+    /// even prefer the twin of a nearly symmetric shape; the projective
+    /// (homography) fit has neither fault. Candidates: the local optima of the
+    /// affine score whose residual is within [`CANDIDATE_FACTOR`] times the best
+    /// one's (at most [`MAX_RERANK`], best first: the twins of a symmetric shape
+    /// are all there). Each descends to the nearest local minimum of the
+    /// projective residual `u_p(s)`; then the tie rule applies to `u_p`.
+    fn select_projective(&self) -> (usize, usize) {
+        let mut finals = [(0usize, f64::INFINITY); MAX_RERANK];
+        let count = self.projective_candidates(&mut finals);
+        if count == 0 {
+            return (argmax(&self.quality), 1);
+        }
+        let band = finals[0].1 * (1.0 + self.tie_tolerance) + TIE_FLOOR;
+        let mut chosen: Option<(usize, f64, f64)> = None;
+        let mut ties = 0;
+        for &(s, u) in &finals[..count] {
+            if !(u <= band) {
+                continue;
+            }
+            ties += 1;
+            let rs = self.rot_vec[s].arg().abs();
+            let better = match chosen {
+                None => true,
+                Some((_, rc, uc)) => rs < rc - 1e-9 || ((rs - rc).abs() <= 1e-9 && u < uc),
+            };
+            if better {
+                chosen = Some((s, rs, u));
+            }
+        }
+        (chosen.map_or(finals[0].0, |(s, _, _)| s), ties.max(1))
+    }
+
+    /// The affine method's candidates of the last call, re-ranked by the projective
+    /// residual: `(shift, u_p)` pairs written to `out`, lowest `u_p` first, each shift
+    /// once; returns how many. Candidates are the local optima of the affine score
+    /// whose residual is within [`CANDIDATE_FACTOR`] times the best one's (at most
+    /// [`MAX_RERANK`]); each descends to the nearest local minimum of `u_p`.
+    ///
+    /// A lone candidate whose affine optimum is sharp next to its residual (the rise
+    /// of the residual to either neighbour is at least `u_best / DESCENT_GATE`) keeps
+    /// its shift and affine residual: the perspective part of the residual is then
+    /// too small to move the optimum by more than a sample. Allocation-free.
+    pub fn projective_candidates(&self, out: &mut [(usize, f64); MAX_RERANK]) -> usize {
+        let q = &self.quality;
+        let n = self.n;
+        let mut optima = [0usize; MAX_RERANK];
+        let found = self.best_local_optima(&mut optima);
+        if found == 0 {
+            return 0;
+        }
+        let u_best = 1.0 - q[optima[0]];
+        let limit = u_best * CANDIDATE_FACTOR + TIE_FLOOR;
+        let lone = found == 1 || !(1.0 - q[optima[1]] <= limit);
+        if lone {
+            let s = optima[0];
+            let rise = (1.0 - q[(s + 1) % n]).min(1.0 - q[(s + n - 1) % n]) - u_best;
+            if u_best <= DESCENT_GATE * rise {
+                out[0] = (s, u_best.max(0.0));
+                return 1;
+            }
+        }
+        let mut count = 0;
+        for &s0 in &optima[..found] {
+            if !(1.0 - q[s0] <= limit) {
+                break;
+            }
+            let (s, u) = self.descend(s0);
+            if !out[..count].iter().any(|&(f, _)| f == s) {
+                out[count] = (s, u);
+                count += 1;
+            }
+        }
+        out[..count].sort_unstable_by(|a, b| a.1.total_cmp(&b.1));
+        count
+    }
+
+    /// From `s`, steps to the neighbour with the lower projective residual while
+    /// there is one (at most [`MAX_DESCENT`] steps): `(shift, u_p)`. The residuals
+    /// of a shift and its two neighbours come from one pass over the points.
+    fn descend(&self, s: usize) -> (usize, f64) {
+        let n = self.n;
+        let mut s = s;
+        for _ in 0..MAX_DESCENT {
+            let [lo, mid, hi] = self.projective_sums3(s);
+            let u = [lo, mid, hi].map(|sums| self.solve_projective(&sums, s).0);
+            if u[1] <= u[0] && u[1] <= u[2] {
+                return (s, u[1]);
+            }
+            s = if u[0] < u[2] {
+                (s + n - 1) % n
+            } else {
+                (s + 1) % n
+            };
+        }
+        (s, self.projective_residual(s))
+    }
+
+    /// The projective residual `u_p(s) ∈ [0, 1]`: the fraction of the current
+    /// contour's energy left by the best homography of the correspondence
+    /// `desired[m] ↔ current[m + s]` (algebraic DLT error with `h₃₃ = 1`, on the
+    /// centred unit-energy contours). With `w = u² + v²` it takes 15 sums over the
+    /// points and an 8×8 Cholesky solve. The affine fit is its special case
+    /// `h₆ = h₇ = 0`, so `u_p ≤ 1 − q_affine`.
+    fn projective_residual(&self, s: usize) -> f64 {
+        self.projective_fit(s).0
+    }
+
+    /// [`Self::projective_residual`] and the homography parameters
+    /// `h = (h₀ … h₇)` (`h₈ = 1`) that map the centred unit-energy desired points
+    /// onto the current ones (`None` if the system is singular).
+    fn projective_fit(&self, s: usize) -> (f64, Option<[f64; 8]>) {
+        let n = self.n;
+        let mut sums = [[0.0f64; 2]; 8];
+        for (mono, c) in self.d_mono.iter().zip(&self.c2[s..s + n]) {
+            accumulate(&mut sums, mono, c);
+        }
+        self.solve_projective(&sums, s)
+    }
+
+    /// The sums of [`Self::projective_fit`] for the shifts `s − 1`, `s`, `s + 1`
+    /// in one pass.
+    fn projective_sums3(&self, s: usize) -> [ProjectiveSums; 3] {
+        let n = self.n;
+        let (lo, hi) = ((s + n - 1) % n, (s + 1) % n);
+        let mut out = [[[0.0f64; 2]; 8]; 3];
+        let [a, b, c] = &mut out;
+        let pts = self.c2[lo..lo + n]
+            .iter()
+            .zip(&self.c2[s..s + n])
+            .zip(&self.c2[hi..hi + n]);
+        for (mono, ((cl, cm), ch)) in self.d_mono.iter().zip(pts) {
+            accumulate(a, mono, cl);
+            accumulate(b, mono, cm);
+            accumulate(c, mono, ch);
+        }
+        out
+    }
+
+    /// The projective residual and homography from the sums `(Σu·m, Σv·m, Σw·m)`
+    /// over the monomials `m = (x², xy, y², x, y)` (see [`Self::projective_fit`]).
+    fn solve_projective(&self, sums: &ProjectiveSums, s: usize) -> (f64, Option<[f64; 8]>) {
+        let n = self.n;
+        let su: [f64; 5] = std::array::from_fn(|k| sums[k][0]);
+        let sv: [f64; 5] = std::array::from_fn(|k| sums[k][1]);
+        let sw: [f64; 6] = std::array::from_fn(|k| sums[5 + k / 2][k % 2]);
+        // The normal equations in blocks, with G = Σ[x, y]ᵀ[x, y] (Σx = Σy = 0):
+        //   G·a₁₂ − Pu·p = gu,  N·a₃ = 0,  G·b₁₂ − Pv·p = gv,  N·b₃ = 0,
+        //   −Puᵀ·a₁₂ − Pvᵀ·b₁₂ + W·p = −gw,
+        // with Pu = Σu·[x, y]ᵀ[x, y] (2×2; its third row Σu·[x, y] pairs with a₃ = 0),
+        // W = Σw·[x, y]ᵀ[x, y], gu = Σu·[x, y], gw = Σw·[x, y]. Eliminating a₁₂, b₁₂
+        // leaves a 2×2 system for p = (h₆, h₇).
+        let gi = self.g_inv;
+        let mul = |m: &[[f64; 2]; 2], v: [f64; 2]| {
+            [
+                m[0][0] * v[0] + m[0][1] * v[1],
+                m[1][0] * v[0] + m[1][1] * v[1],
+            ]
+        };
+        let pu = [[su[0], su[1]], [su[1], su[2]]];
+        let pv = [[sv[0], sv[1]], [sv[1], sv[2]]];
+        let (gu, gv, gw) = ([su[3], su[4]], [sv[3], sv[4]], [sw[3], sw[4]]);
+        // third rows: a₃ = gu·p/N and b₃ = gv·p/N (Σu = Σv = 0)
+        let nf = n as f64;
+        let (ru, rv) = (gu, gv);
+        // S = W − Puᵀ G⁻¹ Pu − Pvᵀ G⁻¹ Pv − ruᵀru/N − rvᵀrv/N, t = −gw + Puᵀ G⁻¹ gu + Pvᵀ G⁻¹ gv
+        let mut sm = [[sw[0], sw[1]], [sw[1], sw[2]]];
+        let mut t = [-gw[0], -gw[1]];
+        for (pm, gvec, rvec) in [(&pu, gu, ru), (&pv, gv, rv)] {
+            let gpm = [
+                mul(&gi, [pm[0][0], pm[1][0]]),
+                mul(&gi, [pm[0][1], pm[1][1]]),
+            ]; // columns of G⁻¹·P
+            let ggv = mul(&gi, gvec);
+            for r in 0..2 {
+                for c in 0..2 {
+                    sm[r][c] -=
+                        pm[0][r] * gpm[c][0] + pm[1][r] * gpm[c][1] + rvec[r] * rvec[c] / nf;
+                }
+                t[r] += pm[0][r] * ggv[0] + pm[1][r] * ggv[1];
+            }
+        }
+        let affine = (1.0 - self.quality[s]).clamp(0.0, 1.0);
+        let det = sm[0][0] * sm[1][1] - sm[0][1] * sm[1][0];
+        if !(det > 0.0 && det.is_finite()) {
+            return (affine, None);
+        }
+        let p = [
+            (sm[1][1] * t[0] - sm[0][1] * t[1]) / det,
+            (sm[0][0] * t[1] - sm[1][0] * t[0]) / det,
+        ];
+        let a12 = mul(
+            &gi,
+            [
+                gu[0] + pu[0][0] * p[0] + pu[0][1] * p[1],
+                gu[1] + pu[1][0] * p[0] + pu[1][1] * p[1],
+            ],
+        );
+        let b12 = mul(
+            &gi,
+            [
+                gv[0] + pv[0][0] * p[0] + pv[0][1] * p[1],
+                gv[1] + pv[1][0] * p[0] + pv[1][1] * p[1],
+            ],
+        );
+        let a3 = (ru[0] * p[0] + ru[1] * p[1]) / nf;
+        let b3 = (rv[0] * p[0] + rv[1] * p[1]) / nf;
+        let explained = gu[0] * a12[0] + gu[1] * a12[1] + gv[0] * b12[0] + gv[1] * b12[1]
+            - gw[0] * p[0]
+            - gw[1] * p[1];
+        let u = 1.0 - explained;
+        if !u.is_finite() {
+            return (affine, None);
+        }
+        (
+            u.clamp(0.0, affine),
+            Some([a12[0], a12[1], a3, b12[0], b12[1], b3, p[0], p[1]]),
+        )
+    }
+
+    /// The homography of the projective fit at shift `s` for the last call's
+    /// contours, in their own coordinates: `[x_c, y_c, 1]ᵀ ∝ H·[x_d, y_d, 1]ᵀ` for
+    /// `desired[m] ↔ current[(m + s) mod N]` (algebraic least squares; `None` if
+    /// singular). Affine method only (the others keep no current points).
+    pub fn projective_homography(&self, s: usize) -> Option<nalgebra::Matrix3<f64>> {
+        if self.method != ShiftMethod::Affine || s >= self.n {
+            return None;
+        }
+        let h = self.projective_fit(s % self.n).1?;
+        let hn = nalgebra::Matrix3::new(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], 1.0);
+        let (md, sd) = self.d_frame;
+        let (mc, sc) = self.c_frame;
+        let td = nalgebra::Matrix3::new(sd, 0.0, -sd * md[0], 0.0, sd, -sd * md[1], 0.0, 0.0, 1.0);
+        let tc_inv =
+            nalgebra::Matrix3::new(1.0 / sc, 0.0, mc[0], 0.0, 1.0 / sc, mc[1], 0.0, 0.0, 1.0);
+        let m = tc_inv * hn * td;
+        m.iter().all(|v| v.is_finite()).then_some(m)
     }
 
     /// Scores of every shift for `current` (see the module docs), shape `(N,)`.
@@ -434,6 +812,54 @@ impl ShiftEstimator {
         self.compute_scores(current, true)?;
         Ok(&self.quality)
     }
+}
+
+/// Sums of the projective fit for one shift: `(Σu·m_k, Σv·m_k)` for the monomials
+/// `m = (x², xy, y², x, y)` (entries 0..5), then `(Σw·m_{2j}, Σw·m_{2j+1})` with
+/// `w = u² + v²` and `m₅ = 0` (entries 5..8). Pairs, so that the products vectorize.
+type ProjectiveSums = [[f64; 2]; 8];
+
+/// Adds one point's products to `sums` (see [`ProjectiveSums`]).
+#[inline(always)]
+fn accumulate(sums: &mut ProjectiveSums, mono: &[f64; 6], c: &Point2) {
+    let w = c[0] * c[0] + c[1] * c[1];
+    for k in 0..5 {
+        sums[k][0] += c[0] * mono[k];
+        sums[k][1] += c[1] * mono[k];
+    }
+    for j in 0..3 {
+        sums[5 + j][0] += w * mono[2 * j];
+        sums[5 + j][1] += w * mono[2 * j + 1];
+    }
+}
+
+/// Index of the largest value (0 for an empty slice).
+fn argmax(q: &[f64]) -> usize {
+    q.iter()
+        .enumerate()
+        .fold(
+            (0, f64::MIN),
+            |(bi, bv), (i, &v)| if v > bv { (i, v) } else { (bi, bv) },
+        )
+        .0
+}
+
+/// `1/‖p‖` for centred points `p` (`‖p‖² = Σ x² + y²`), computed without over- or
+/// underflow by scaling with the largest coordinate first; `None` if the points are
+/// all zero or not finite.
+fn unit_energy_scale(points: impl Iterator<Item = Point2> + Clone) -> Option<f64> {
+    let amax = points
+        .clone()
+        .fold(0.0f64, |a, p| a.max(p[0].abs()).max(p[1].abs()));
+    if !(amax > 0.0 && amax.is_finite()) {
+        return None;
+    }
+    let inv = 1.0 / amax;
+    let e: f64 = points
+        .map(|p| (p[0] * inv).powi(2) + (p[1] * inv).powi(2))
+        .sum();
+    let scale = inv / e.sqrt();
+    (scale > 0.0 && scale.is_finite()).then_some(scale)
 }
 
 /// One-shot shift search (builds a [`ShiftEstimator`]; use the estimator in loops).
@@ -650,6 +1076,87 @@ mod tests {
                 expect
             );
         }
+        Ok(())
+    }
+
+    /// The block-eliminated projective fit equals the least squares of the full
+    /// 2N×8 DLT system (h₈ = 1) solved by SVD, and its homography maps an exact
+    /// perspective view onto the current contour.
+    #[test]
+    fn projective_fit_equals_full_least_squares() -> Result<(), ShiftError> {
+        let d = blob(
+            &[
+                (0.1, 0.05),
+                (-0.08, 0.02),
+                (0.03, 0.0),
+                (0.0, 0.04),
+                (0.02, -0.01),
+            ],
+            48,
+            0.0,
+        );
+        // a homography of the desired contour, plus a small non-projective ripple
+        let hm = nalgebra::Matrix3::new(0.9, -0.3, 0.2, 0.25, 1.1, -0.1, 0.15, -0.2, 1.0);
+        let mapped: Vec<Point2> = d
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let v = hm * nalgebra::Vector3::new(p[0], p[1], 1.0);
+                [v.x / v.z + 1e-3 * (i as f64).sin(), v.y / v.z]
+            })
+            .collect();
+        let cur = roll(&mapped, 48 - 5);
+        let mut est = ShiftEstimator::new(&d, ShiftMethod::Affine)?;
+        est.compute_scores(&cur, true)?;
+        for s in [5usize, 6, 20] {
+            let (u, _) = est.projective_fit(s);
+            // full system on the estimator's normalized points
+            let n = d.len();
+            let mut a = nalgebra::DMatrix::<f64>::zeros(2 * n, 8);
+            let mut b = nalgebra::DVector::<f64>::zeros(2 * n);
+            for m in 0..n {
+                let [x, y] = [est.d_mono[m][3], est.d_mono[m][4]];
+                let [cu, cv] = est.c2[(m + s) % n];
+                let r0 = [x, y, 1.0, 0.0, 0.0, 0.0, -cu * x, -cu * y];
+                let r1 = [0.0, 0.0, 0.0, x, y, 1.0, -cv * x, -cv * y];
+                for k in 0..8 {
+                    a[(2 * m, k)] = r0[k];
+                    a[(2 * m + 1, k)] = r1[k];
+                }
+                b[2 * m] = cu;
+                b[2 * m + 1] = cv;
+            }
+            let h = a
+                .clone()
+                .svd(true, true)
+                .solve(&b, 1e-14)
+                .map_err(|_| ShiftError::BadTolerance(0.0))?;
+            let resid = (&a * &h - &b).norm_squared();
+            assert!((u - resid).abs() < 1e-12, "s = {s}: {u} vs {resid}");
+        }
+        // without the ripple the fit is exact and the homography maps desired onto current
+        let exact: Vec<Point2> = d
+            .iter()
+            .map(|p| {
+                let v = hm * nalgebra::Vector3::new(p[0], p[1], 1.0);
+                [v.x / v.z, v.y / v.z]
+            })
+            .collect();
+        let cur = roll(&exact, 48 - 5);
+        est.compute_scores(&cur, true)?;
+        assert!(est.projective_fit(5).0 < 1e-12);
+        let h = est
+            .projective_homography(5)
+            .ok_or(ShiftError::BadTolerance(0.0))?;
+        for (m, p) in d.iter().enumerate() {
+            let v = h * nalgebra::Vector3::new(p[0], p[1], 1.0);
+            let c = cur[(m + 5) % 48];
+            assert!((v.x / v.z - c[0]).abs() < 1e-9 && (v.y / v.z - c[1]).abs() < 1e-9);
+        }
+        assert_eq!(
+            estimate_shift(&cur, &d, ShiftMethod::Affine, true, None)?.shift,
+            5
+        );
         Ok(())
     }
 

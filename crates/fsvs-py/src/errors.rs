@@ -9,6 +9,7 @@ use fsvs_core::geometry::GeometryError as CoreGeometryError;
 use fsvs_core::interaction::InteractionError as CoreInteractionError;
 use fsvs_core::laws::{LawError as CoreLawError, PathError as CorePathError};
 use fsvs_core::moments::MomentError as CoreMomentError;
+use fsvs_core::registration::RegistrationError as CoreRegistrationError;
 use fsvs_core::rotation::RotationError as CoreRotationError;
 use fsvs_core::shift::ShiftError as CoreShiftError;
 use pyo3::create_exception;
@@ -71,6 +72,13 @@ create_exception!(
     "Invalid waypoints, tolerances or weight bounds."
 );
 
+create_exception!(
+    fsvs,
+    RegistrationError,
+    FsvsError,
+    "Invalid input to the contour registration, or no homography between the contours."
+);
+
 /// Registers the exception classes on the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -84,6 +92,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("GeometryError", py.get_type::<GeometryError>())?;
     m.add("PathError", py.get_type::<PathError>())?;
     m.add("MomentError", py.get_type::<MomentError>())?;
+    m.add("RegistrationError", py.get_type::<RegistrationError>())?;
     Ok(())
 }
 
@@ -165,6 +174,17 @@ impl ToPyErr for CorePathError {
             CorePathError::Law(e) => e.to_py(),
             CorePathError::Geometry(e) => e.to_py(),
             other => PathError::new_err(other.to_string()),
+        }
+    }
+}
+
+impl ToPyErr for CoreRegistrationError {
+    fn to_py(&self) -> PyErr {
+        match self {
+            CoreRegistrationError::Contour(e) => e.to_py(),
+            CoreRegistrationError::Shift(e) => e.to_py(),
+            CoreRegistrationError::Geometry(e) => e.to_py(),
+            other => RegistrationError::new_err(other.to_string()),
         }
     }
 }

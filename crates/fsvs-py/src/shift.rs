@@ -13,6 +13,8 @@ use crate::errors::MapPyErr;
 /// i.e. ``numpy.roll(current, -shift, axis=0)`` is aligned with ``desired``.
 /// ``offset`` (float): the sub-sample shift ``shift + delta``, ``|delta| <= 0.5``.
 /// ``score`` in [0, 1] (1 = perfect). ``rotation_deg``: implied in-plane rotation, degrees.
+/// ``ties``: how many local optima fitted as well as the best (1 for an asymmetric
+/// shape, the number of twins of a symmetric one; the smallest rotation was taken).
 #[pyclass(module = "fsvs", name = "ShiftEstimate", frozen, get_all)]
 pub struct ShiftEstimate {
     /// Integer shift.
@@ -23,6 +25,8 @@ pub struct ShiftEstimate {
     pub score: f64,
     /// Implied in-plane rotation, degrees.
     pub rotation_deg: f64,
+    /// Number of tied optima (twins of a symmetric shape).
+    pub ties: usize,
     /// Method name.
     pub method: String,
 }
@@ -31,8 +35,9 @@ pub struct ShiftEstimate {
 impl ShiftEstimate {
     fn __repr__(&self) -> String {
         format!(
-            "ShiftEstimate(shift={}, offset={:.4}, score={:.6}, rotation_deg={:.3}, method={:?})",
-            self.shift, self.offset, self.score, self.rotation_deg, self.method
+            "ShiftEstimate(shift={}, offset={:.4}, score={:.6}, rotation_deg={:.3}, ties={}, \
+             method={:?})",
+            self.shift, self.offset, self.score, self.rotation_deg, self.ties, self.method
         )
     }
 }
@@ -44,6 +49,7 @@ impl ShiftEstimate {
             offset: e.offset,
             score: e.score,
             rotation_deg: e.rotation.to_degrees(),
+            ties: e.ties,
             method: method.name().to_string(),
         }
     }
@@ -55,8 +61,12 @@ impl ShiftEstimate {
 /// exact for affine views and robust under perspective), ``"similarity"`` (complex
 /// cross-correlation) or ``"phase"`` (phase-only correlation). All N shifts are scored
 /// with FFTs in O(N log N). ``refine``: parabolic sub-sample offset. ``tie_tolerance``
-/// (default 0.01): among local optima within this of the best score, the one with the
-/// smallest implied in-plane rotation wins (symmetric shapes).
+/// (default 0.05, in [0, 1)): a relative band on the *unexplained* residual (``1 - score``;
+/// ``1 - score**2`` for similarity): local optima whose residual is within
+/// ``(1 + tie_tolerance)`` times the best one's (plus a rounding floor of 1e-10) tie, and
+/// the one with the smallest implied in-plane rotation wins (symmetric shapes). Rectangles
+/// and ellipses have affine twins that are not rigid: use ``"similarity"`` for them. See
+/// ``docs/conventions.md``.
 #[pyfunction]
 #[pyo3(signature = (current, desired, method = "affine", refine = true, tie_tolerance = None))]
 pub fn estimate_shift(

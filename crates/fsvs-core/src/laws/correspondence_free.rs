@@ -9,7 +9,7 @@
 use num_complex::Complex64;
 
 use super::{InteractionMode, LawError};
-use crate::contour::{check_points, mean, resample_into, reverse_keep_first, validate};
+use crate::contour::{resample_into, reverse_keep_first, signed_area, validate};
 use crate::descriptors::{apply_shift_ramp, to_complex, FftPair};
 use crate::interaction::{Depths, DofMask};
 use crate::laws::Ibvs;
@@ -90,13 +90,16 @@ impl CorrespondenceFreeIbvs {
     /// Brings `current` to length N and the desired orientation into `self.work`.
     fn prepare(&mut self, current: &[Point2]) -> Result<(), LawError> {
         let n = self.ibvs.len();
-        check_points(current, "current")?;
-        if current.len() == n {
+        // Finite, N ≥ 8 and a non-zero area (a constant or collinear contour has no
+        // correspondence to find).
+        let area = validate(current, "current")?;
+        let area = if current.len() == n {
             self.work.copy_from_slice(current);
+            area
         } else {
             resample_into(current, &mut self.work)?;
-        }
-        let area = shoelace(&self.work);
+            signed_area(&self.work)
+        };
         self.reversed = area.signum() != self.desired_orientation && area != 0.0;
         if self.reversed {
             reverse_keep_first(&mut self.work);
@@ -176,49 +179,5 @@ impl CorrespondenceFreeIbvs {
             self.aligned_depth = v;
         }
         out
-    }
-}
-
-/// [`crate::contour::signed_area`] with the same arithmetic in the same order
-/// (bit-identical), without its per-point `(i + 1) % n`: the closing segment
-/// `p_{N−1} → p_0` is handled after the loop. Called once per control step.
-fn shoelace(points: &[Point2]) -> f64 {
-    if points.len() < 3 {
-        return 0.0;
-    }
-    let m = mean(points);
-    let term =
-        |a: &Point2, b: &Point2| (a[0] - m[0]) * (b[1] - m[1]) - (b[0] - m[0]) * (a[1] - m[1]);
-    let mut twice = 0.0;
-    for w in points.windows(2) {
-        twice += term(&w[0], &w[1]);
-    }
-    if let (Some(last), Some(first)) = (points.last(), points.first()) {
-        twice += term(last, first);
-    }
-    0.5 * twice
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::contour::signed_area;
-
-    #[test]
-    fn shoelace_is_signed_area_bit_for_bit() {
-        for n in [3usize, 8, 13, 64, 257] {
-            let p: Vec<Point2> = (0..n)
-                .map(|i| {
-                    let t = std::f64::consts::TAU * i as f64 / n as f64;
-                    let r = 1.0 + 0.3 * (3.0 * t).cos() + 0.1 * (7.0 * t).sin();
-                    [3.0 + r * t.cos(), -2.0 + 0.7 * r * t.sin()]
-                })
-                .collect();
-            assert_eq!(shoelace(&p).to_bits(), signed_area(&p).to_bits(), "n = {n}");
-            let mut q = p.clone();
-            q.reverse();
-            assert_eq!(shoelace(&q).to_bits(), signed_area(&q).to_bits(), "n = {n}");
-        }
-        assert_eq!(shoelace(&[[0.0, 0.0], [1.0, 0.0]]), 0.0);
     }
 }

@@ -1,0 +1,853 @@
+//! Registration of two closed planar contours without point correspondences:
+//! the plane homography between them, and the pose it implies (paper §4.1,
+//! "pose computation without correspondence in planar scenes").
+//!
+//! The homography maps the desired contour onto the current one,
+//! `[x_c, y_c, 1]ᵀ ∝ H·[x_d, y_d, 1]ᵀ` (the convention of
+//! [`estimate_homography`]). The two contours need not correspond point by
+//! point: they may be projections of the same target points listed from
+//! different starts (a cyclic shift), or two independent arc-length samplings
+//! of the outline (contours extracted from two images), with different lengths.
+//!
+//! Method:
+//! 1. Bring the current contour to the desired orientation (a reversed listing
+//!    is reversed back) and, if its length differs, resample it by arc length to
+//!    the desired `N` for the shift search.
+//! 2. The [`ShiftEstimator`]'s affine scores give the candidates: the best
+//!    `candidates` local optima, plus every optimum within the shift tie band
+//!    (the twins of a symmetric shape).
+//! 3. A normalized DLT homography from each candidate's cyclic correspondence,
+//!    then Gauss–Newton (Levenberg–Marquardt damped) on the point-to-curve
+//!    distance over the 8 homography parameters (`H₃₃ = 1` in Hartley-normalized
+//!    coordinates): the residual of each mapped desired point is its signed
+//!    distance along the normal of its nearest segment of the current polyline.
+//!    The nearest segment is searched locally around the last one, so an
+//!    iteration costs `O(N)`. A candidate that stays far worse than the best one
+//!    is abandoned after a few iterations.
+//! 4. The lowest final residual wins. Candidates whose final mean squared
+//!    residual is within `(1 + tie_tolerance)` of the best one's (plus a rounding
+//!    floor) tie, as in the shift search: a symmetric shape, and then the
+//!    smallest implied in-plane rotation is taken and `ties > 1` reported.
+//!
+//! Projected points with a shifted listing register exactly (the mapped
+//! desired points land on the current vertices); independently sampled
+//! contours register to a fraction of their sampling error (see
+//! `docs/conventions.md` for the measured accuracy).
+
+use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector3};
+use thiserror::Error;
+
+use crate::contour::{reverse_keep_first, validate, ContourError, MAX_POINTS};
+use crate::geometry::{compose, decompose_homography, inverse_rigid, GeometryError};
+use crate::shift::{
+    ShiftError, ShiftEstimator, ShiftMethod, CANDIDATE_FACTOR, DEFAULT_TIE_TOLERANCE, MAX_RERANK,
+    TIE_FLOOR,
+};
+use crate::Point2;
+
+/// Most candidate shifts a registration refines (the shift search's candidates).
+pub const MAX_CANDIDATES: usize = MAX_RERANK;
+
+/// Errors of the registration and of the contour pose.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum RegistrationError {
+    /// A contour is invalid (too few points, non-finite, constant or collinear).
+    #[error(transparent)]
+    Contour(#[from] ContourError),
+    /// The shift search failed.
+    #[error(transparent)]
+    Shift(#[from] ShiftError),
+    /// The homography or the pose could not be formed.
+    #[error(transparent)]
+    Geometry(#[from] GeometryError),
+    /// An option outside its range.
+    #[error("{name} must be {expected}, got {value}")]
+    BadOption {
+        /// The option's name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// What is expected.
+        expected: &'static str,
+    },
+    /// No candidate shift gave a homography.
+    #[error(
+        "no candidate correspondence gave a homography between current and desired \
+         (are they views of the same planar contour?)"
+    )]
+    NoHomography,
+}
+
+/// Options of [`ContourRegistration`] (defaults: `RegistrationOptions::default()`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RegistrationOptions {
+    /// Most candidate correspondences refined (1 to [`MAX_CANDIDATES`]; default
+    /// [`MAX_CANDIDATES`]): the shift search's candidates ranked by their projective
+    /// residual, of which only those within `CANDIDATE_FACTOR` (4×) of the best one
+    /// are refined (one, for most asymmetric shapes; every twin of a symmetric one).
+    pub candidates: usize,
+    /// Gauss–Newton iterations per candidate (1 to 1000; default 30).
+    pub max_iterations: usize,
+    /// Stop when an iteration lowers the mean squared residual by less than this
+    /// fraction (default 1e-10), or when the residual is at rounding level.
+    pub tolerance: f64,
+    /// Relative tie band on the final mean squared residual (default
+    /// [`DEFAULT_TIE_TOLERANCE`], in `[0, 1)`), as in the shift search.
+    pub tie_tolerance: f64,
+}
+
+impl Default for RegistrationOptions {
+    fn default() -> Self {
+        Self {
+            candidates: MAX_CANDIDATES,
+            max_iterations: 30,
+            tolerance: 1e-10,
+            tie_tolerance: DEFAULT_TIE_TOLERANCE,
+        }
+    }
+}
+
+impl RegistrationOptions {
+    /// Checks every option's range.
+    pub fn check(&self) -> Result<(), RegistrationError> {
+        if !(1..=MAX_CANDIDATES).contains(&self.candidates) {
+            return Err(RegistrationError::BadOption {
+                name: "candidates",
+                value: self.candidates as f64,
+                expected: "an integer from 1 to 8",
+            });
+        }
+        if !(1..=1000).contains(&self.max_iterations) {
+            return Err(RegistrationError::BadOption {
+                name: "max_iterations",
+                value: self.max_iterations as f64,
+                expected: "an integer from 1 to 1000",
+            });
+        }
+        if !(self.tolerance.is_finite() && (0.0..1.0).contains(&self.tolerance)) {
+            return Err(RegistrationError::BadOption {
+                name: "tolerance",
+                value: self.tolerance,
+                expected: "a finite number in [0, 1)",
+            });
+        }
+        if !(self.tie_tolerance.is_finite() && (0.0..1.0).contains(&self.tie_tolerance)) {
+            return Err(RegistrationError::BadOption {
+                name: "tie_tolerance",
+                value: self.tie_tolerance,
+                expected: "a finite number in [0, 1)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The result of a registration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Registration {
+    /// `current ∝ H·desired` (homogeneous normalized coordinates), `‖H‖_F = 1`, `H₃₃ ≥ 0`.
+    pub homography: Matrix3<f64>,
+    /// Index of the current point nearest to the image of `desired[0]` under `H`
+    /// (for contours of equal length listed the same way round, the cyclic shift:
+    /// `desired[m] ↔ current[(m + shift) mod N]`).
+    pub shift: usize,
+    /// Sub-sample position of the image of `desired[0]` along the current
+    /// contour, in samples of `current` as given (`shift` rounded).
+    pub offset: f64,
+    /// RMS distance of the mapped desired points to the current polyline
+    /// (normalized image units).
+    pub rms: f64,
+    /// Gauss–Newton iterations of the chosen candidate.
+    pub iterations: usize,
+    /// Candidates that ended equally good (1 for an asymmetric shape; the number
+    /// of twins of a symmetric one, of which the smallest rotation was taken).
+    pub ties: usize,
+    /// Candidates refined.
+    pub candidates: usize,
+    /// In-plane rotation implied by `H` (radians, positive from x towards y).
+    pub rotation: f64,
+    /// Whether the current contour runs the other way round than the desired one.
+    pub reversed: bool,
+}
+
+/// One segment of the current polyline in normalized (Hartley) coordinates.
+#[derive(Debug, Clone, Copy, Default)]
+struct Segment {
+    a: Point2,
+    /// Unit direction.
+    e: Point2,
+    /// Length.
+    len: f64,
+}
+
+impl Segment {
+    /// Squared distance of `p` to the segment.
+    #[inline]
+    fn distance2(&self, p: Point2) -> f64 {
+        let (dx, dy) = (p[0] - self.a[0], p[1] - self.a[1]);
+        let along = (dx * self.e[0] + dy * self.e[1]).clamp(0.0, self.len);
+        let (fx, fy) = (dx - along * self.e[0], dy - along * self.e[1]);
+        fx * fx + fy * fy
+    }
+
+    /// The foot parameter `t ∈ [0, 1]` of `p` on the segment.
+    fn foot(&self, p: Point2) -> f64 {
+        let along = (p[0] - self.a[0]) * self.e[0] + (p[1] - self.a[1]) * self.e[1];
+        if self.len > 0.0 {
+            (along / self.len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// Signed distance of `p` to the segment's line (along its normal `(−e_y, e_x)`).
+    #[inline]
+    fn line_distance(&self, p: Point2) -> f64 {
+        (p[1] - self.a[1]) * self.e[0] - (p[0] - self.a[0]) * self.e[1]
+    }
+}
+
+/// Segments looked at past the last improvement when a search starts from a
+/// correspondence guess; [`TRACK_WINDOW`] while tracking between iterations.
+const SEARCH_WINDOW: usize = 3;
+/// See [`SEARCH_WINDOW`].
+const TRACK_WINDOW: usize = 1;
+
+/// The nearest segment to `p`, searched from `start` downhill in both
+/// directions, looking `window` segments past the last improvement.
+#[inline]
+fn nearest_segment(segs: &[Segment], p: Point2, start: usize, window: usize) -> (usize, f64) {
+    let n = segs.len();
+    let (mut best, mut bd) = (start, segs[start].distance2(p));
+    for dir in [1usize, n - 1] {
+        let mut j = best;
+        let mut misses = 0;
+        while misses < window {
+            j += dir;
+            if j >= n {
+                j -= n;
+            }
+            let d = segs[j].distance2(p);
+            if d < bd {
+                best = j;
+                bd = d;
+                misses = 0;
+            } else {
+                misses += 1;
+            }
+        }
+    }
+    (best, bd)
+}
+
+/// Hartley normalization: centroid to the origin, mean distance √2.
+fn hartley(points: &[Point2]) -> Matrix3<f64> {
+    let m = crate::contour::mean(points);
+    let dist = |f: fn(f64, f64) -> f64| {
+        points
+            .iter()
+            .map(|p| f(p[0] - m[0], p[1] - m[1]))
+            .sum::<f64>()
+            / points.len().max(1) as f64
+    };
+    // `hypot` only where the squares overflow (coordinates beyond ~1e150)
+    let mut mean_dist = dist(|x, y| (x * x + y * y).sqrt());
+    if !mean_dist.is_finite() {
+        mean_dist = dist(f64::hypot);
+    }
+    let s = if mean_dist > 0.0 && mean_dist.is_finite() {
+        std::f64::consts::SQRT_2 / mean_dist
+    } else {
+        1.0
+    };
+    Matrix3::new(s, 0.0, -s * m[0], 0.0, s, -s * m[1], 0.0, 0.0, 1.0)
+}
+
+fn apply(t: &Matrix3<f64>, p: Point2) -> Point2 {
+    [
+        t[(0, 0)] * p[0] + t[(0, 1)] * p[1] + t[(0, 2)],
+        t[(1, 0)] * p[0] + t[(1, 1)] * p[1] + t[(1, 2)],
+    ]
+}
+
+/// `H·p` dehomogenized, with the 8 parameters `h` (`h₈ = 1`); `None` at infinity.
+#[inline]
+fn map(h: &[f64; 8], p: Point2) -> Option<(Point2, f64)> {
+    let w = h[6] * p[0] + h[7] * p[1] + 1.0;
+    if !(w.abs() > 1e-12) {
+        return None;
+    }
+    let iw = 1.0 / w;
+    Some((
+        [
+            (h[0] * p[0] + h[1] * p[1] + h[2]) * iw,
+            (h[3] * p[0] + h[4] * p[1] + h[5]) * iw,
+        ],
+        iw,
+    ))
+}
+
+/// Outcome of refining one candidate.
+#[derive(Debug, Clone, Copy)]
+struct Refined {
+    h: [f64; 8],
+    cost: f64,
+    /// Mean squared point-to-segment distance (Hartley units).
+    dist2: f64,
+    iterations: usize,
+}
+
+/// A reusable registration against one desired contour: the desired contour's
+/// normalization and the shift estimator are prepared once; after the first
+/// call, [`ContourRegistration::register`] allocates nothing for current
+/// contours no longer than those seen before.
+#[derive(Debug, Clone)]
+pub struct ContourRegistration {
+    options: RegistrationOptions,
+    n: usize,
+    desired_orientation: f64,
+    /// The desired contour in its Hartley frame.
+    dn: Vec<Point2>,
+    td: Matrix3<f64>,
+    estimator: ShiftEstimator,
+    /// The current contour, oriented like the desired one (`current.len()` points).
+    cur: Vec<Point2>,
+    /// `cur` resampled to `N` (when the lengths differ).
+    work: Vec<Point2>,
+    /// For each point of the shift-search contour, the segment of `cur` it lies on.
+    seg_of_work: Vec<usize>,
+    /// Segments of `cur` in its Hartley frame.
+    segs: Vec<Segment>,
+    /// Per desired point, the nearest segment found last (the search start).
+    nearest: Vec<usize>,
+    /// `nearest` of the best candidate.
+    best_nearest: Vec<usize>,
+}
+
+impl ContourRegistration {
+    /// Prepares registrations against `desired` (validated: finite, `N ≥ 8`,
+    /// non-degenerate) with `options` (checked).
+    pub fn new(
+        desired: &[Point2],
+        options: RegistrationOptions,
+    ) -> Result<Self, RegistrationError> {
+        options.check()?;
+        let area = validate(desired, "desired")?;
+        let n = desired.len();
+        let td = hartley(desired);
+        let dn: Vec<Point2> = desired.iter().map(|&p| apply(&td, p)).collect();
+        Ok(Self {
+            options,
+            n,
+            desired_orientation: area.signum(),
+            dn,
+            td,
+            estimator: ShiftEstimator::new(desired, ShiftMethod::Affine)?,
+            cur: Vec::with_capacity(n),
+            work: vec![[0.0; 2]; n],
+            seg_of_work: vec![0; n],
+            segs: Vec::with_capacity(n),
+            nearest: vec![0; n],
+            best_nearest: vec![0; n],
+        })
+    }
+
+    /// The options.
+    pub fn options(&self) -> &RegistrationOptions {
+        &self.options
+    }
+
+    /// Number of points of the desired contour.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// True if the desired contour is empty (never, for a constructed registration).
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Registers `current` (any length from 8 to [`MAX_POINTS`], any start, either
+    /// orientation) onto the desired contour.
+    pub fn register(&mut self, current: &[Point2]) -> Result<Registration, RegistrationError> {
+        if current.len() > MAX_POINTS {
+            return Err(ContourError::CountTooLarge {
+                max: MAX_POINTS,
+                got: current.len(),
+            }
+            .into());
+        }
+        let area = validate(current, "current")?;
+        let n = self.n;
+        let nc = current.len();
+        self.cur.clear();
+        self.cur.extend_from_slice(current);
+        let reversed = area.signum() != self.desired_orientation;
+        if reversed {
+            reverse_keep_first(&mut self.cur);
+        }
+        // The shift-search contour and, for each of its points, the segment of `cur`.
+        if nc == n {
+            self.work.copy_from_slice(&self.cur);
+            for (i, s) in self.seg_of_work.iter_mut().enumerate() {
+                *s = i;
+            }
+        } else {
+            self.resample_current();
+        }
+        // Candidates: the affine optima re-ranked by the projective residual, lowest
+        // first; those within CANDIDATE_FACTOR of the best are refined.
+        self.estimator.score_prechecked(&self.work)?;
+        let mut ranked = [(0usize, f64::INFINITY); MAX_CANDIDATES];
+        let found = self.estimator.projective_candidates(&mut ranked);
+        if found == 0 {
+            return Err(RegistrationError::NoHomography);
+        }
+        let limit = ranked[0].1 * CANDIDATE_FACTOR + TIE_FLOOR;
+        let count = ranked[..found]
+            .iter()
+            .take(self.options.candidates)
+            .take_while(|&&(_, u)| u <= limit)
+            .count()
+            .max(1);
+        // Current polyline in its own Hartley frame.
+        let tc = hartley(&self.cur);
+        self.segs.clear();
+        for i in 0..nc {
+            let a = apply(&tc, self.cur[i]);
+            let b = apply(&tc, self.cur[(i + 1) % nc]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            // Hartley-normalized coordinates are O(1): no overflow to guard against
+            let len = (dx * dx + dy * dy).sqrt();
+            let e = if len > 0.0 {
+                [dx / len, dy / len]
+            } else {
+                [1.0, 0.0]
+            };
+            self.segs.push(Segment { a, e, len });
+        }
+        let tc_inv =
+            tc.try_inverse()
+                .ok_or(RegistrationError::Geometry(GeometryError::Homography(
+                    "degenerate normalization of current".into(),
+                )))?;
+
+        let mut results: [Option<(Refined, f64, usize)>; MAX_CANDIDATES] = [None; MAX_CANDIDATES];
+        let mut best_cost = f64::INFINITY;
+        let mut refined = 0;
+        for (slot, &(s, _)) in results.iter_mut().zip(&ranked[..count]) {
+            let Some(h0) = self.initial(s, &tc) else {
+                continue;
+            };
+            for m in 0..n {
+                self.nearest[m] = self.seg_of_work[(m + s) % n];
+            }
+            refined += 1;
+            let Some(r) = self.refine(h0, best_cost) else {
+                continue;
+            };
+            if r.cost < best_cost {
+                best_cost = r.cost;
+                self.best_nearest.copy_from_slice(&self.nearest);
+            }
+            let hm = self.denormalize(&r.h, &tc_inv);
+            let rotation = (hm[(1, 0)] - hm[(0, 1)]).atan2(hm[(0, 0)] + hm[(1, 1)]);
+            *slot = Some((r, rotation, s));
+        }
+        if !best_cost.is_finite() {
+            return Err(RegistrationError::NoHomography);
+        }
+        // Tie rule on the final mean squared residual; the smallest rotation wins.
+        let limit = best_cost * (1.0 + self.options.tie_tolerance) + 1e-20;
+        let mut ties = 0;
+        let mut chosen: Option<(Refined, f64, usize)> = None;
+        for &(r, rot, s) in results.iter().flatten() {
+            if r.cost > limit {
+                continue;
+            }
+            ties += 1;
+            chosen = match chosen {
+                Some(c) if !(rot.abs() < c.1.abs() - 1e-9) => Some(c),
+                _ => Some((r, rot, s)),
+            };
+        }
+        let (r, rotation, s) = chosen.ok_or(RegistrationError::NoHomography)?;
+        let dist2 = if r.cost == best_cost {
+            self.nearest.copy_from_slice(&self.best_nearest);
+            r.dist2
+        } else {
+            // a twin of the best: its nearest segments by a search from its shift
+            for m in 0..n {
+                self.nearest[m] = self.seg_of_work[(m + s) % n];
+            }
+            self.pass(&r.h, SEARCH_WINDOW, false)
+                .ok_or(RegistrationError::NoHomography)?;
+            self.pass(&r.h, TRACK_WINDOW, false)
+                .ok_or(RegistrationError::NoHomography)?
+                .dist2
+        };
+        let mut homography = self.denormalize(&r.h, &tc_inv);
+        let norm = homography.norm();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return Err(RegistrationError::NoHomography);
+        }
+        homography /= norm;
+        if homography[(2, 2)] < 0.0 {
+            homography = -homography;
+        }
+        // RMS point-to-curve distance in normalized image units, and where desired[0] lands.
+        let rms = dist2.sqrt() / tc[(0, 0)];
+        let first = match map(&r.h, self.dn[0]) {
+            Some((p, _)) => (self.nearest[0], self.segs[self.nearest[0]].foot(p)),
+            None => (self.nearest[0], 0.0),
+        };
+        let pos = first.0 as f64 + first.1;
+        let ncf = nc as f64;
+        let mut offset = if reversed {
+            (ncf - pos).rem_euclid(ncf)
+        } else {
+            pos
+        };
+        if offset >= ncf {
+            offset -= ncf;
+        }
+        let shift = (offset.round() as usize) % nc;
+        Ok(Registration {
+            homography,
+            shift,
+            offset,
+            rms,
+            iterations: r.iterations,
+            ties,
+            candidates: refined,
+            rotation,
+            reversed,
+        })
+    }
+
+    /// Resamples `cur` by arc length into `work` (N points, the first at `cur[0]`)
+    /// and records the segment of `cur` each sample lies on.
+    fn resample_current(&mut self) {
+        let n = self.n;
+        let m = self.cur.len();
+        let seg = |p: &[Point2], i: usize| -> f64 {
+            let a = p[i];
+            let b = p[(i + 1) % m];
+            (b[0] - a[0]).hypot(b[1] - a[1])
+        };
+        let perimeter: f64 = (0..m).map(|i| seg(&self.cur, i)).sum();
+        let step = perimeter / n as f64;
+        let mut i = 0usize;
+        let mut start = 0.0;
+        let mut len = seg(&self.cur, 0);
+        for j in 0..n {
+            let target = j as f64 * step;
+            while i + 1 < m && start + len < target {
+                start += len;
+                i += 1;
+                len = seg(&self.cur, i);
+            }
+            let a = self.cur[i];
+            let b = self.cur[(i + 1) % m];
+            let t = if len > 0.0 {
+                ((target - start) / len).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            self.work[j] = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+            self.seg_of_work[j] = i;
+        }
+    }
+
+    /// The homography of the cyclic correspondence `desired[m] ↔ work[(m + s) mod N]`
+    /// (the shift search's projective fit), in the Hartley frames (`h₈ = 1`).
+    fn initial(&self, s: usize, tc: &Matrix3<f64>) -> Option<[f64; 8]> {
+        let h = self.estimator.projective_homography(s)?;
+        let td_inv = self.td.try_inverse()?;
+        let hn = tc * h * td_inv;
+        let w = hn[(2, 2)];
+        if !(w.abs() > 1e-9 * hn.norm()) {
+            return None;
+        }
+        let hn = hn / w;
+        Some([
+            hn[(0, 0)],
+            hn[(0, 1)],
+            hn[(0, 2)],
+            hn[(1, 0)],
+            hn[(1, 1)],
+            hn[(1, 2)],
+            hn[(2, 0)],
+            hn[(2, 1)],
+        ])
+    }
+
+    /// `H` in normalized image coordinates from the Hartley-frame parameters.
+    fn denormalize(&self, h: &[f64; 8], tc_inv: &Matrix3<f64>) -> Matrix3<f64> {
+        let hn = Matrix3::new(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], 1.0);
+        tc_inv * hn * self.td
+    }
+
+    /// One pass over the desired points at `h`: the nearest segments are updated
+    /// (searched `window` segments past the last improvement), and the sums of the
+    /// squared point-to-line residuals and point-to-segment distances are returned,
+    /// with JᵀJ and Jᵀr of the residuals when `jacobian` is set. `None` if a point
+    /// maps to infinity.
+    fn pass(&mut self, h: &[f64; 8], window: usize, jacobian: bool) -> Option<Pass> {
+        let mut upper = [0.0f64; 36];
+        let mut g = V8::zeros();
+        let (mut cost, mut dist2) = (0.0, 0.0);
+        for (d, j) in self.dn.iter().zip(self.nearest.iter_mut()) {
+            let (p, iw) = map(h, *d)?;
+            let (k, d2) = nearest_segment(&self.segs, p, *j, window);
+            *j = k;
+            let seg = &self.segs[k];
+            let r = seg.line_distance(p);
+            cost += r * r;
+            dist2 += d2;
+            if jacobian {
+                // ∂r/∂p = (−e_y, e_x); ∂p/∂h from p = (h₀x + h₁y + h₂, h₃x + h₄y + h₅)/w
+                let (nx, ny) = (-seg.e[1] * iw, seg.e[0] * iw);
+                let b = -(nx * p[0] + ny * p[1]);
+                let (x, y) = (d[0], d[1]);
+                let jr = [nx * x, nx * y, nx, ny * x, ny * y, ny, b * x, b * y];
+                let mut idx = 0;
+                for (i, &ji) in jr.iter().enumerate() {
+                    for &jk in &jr[i..] {
+                        upper[idx] += ji * jk;
+                        idx += 1;
+                    }
+                    g[i] += r * ji;
+                }
+            }
+        }
+        let mut a = M8::zeros();
+        if jacobian {
+            let mut idx = 0;
+            for i in 0..8 {
+                for k in i..8 {
+                    a[(i, k)] = upper[idx];
+                    a[(k, i)] = upper[idx];
+                    idx += 1;
+                }
+            }
+        }
+        let n = self.n as f64;
+        Some(Pass {
+            cost: cost / n,
+            dist2: dist2 / n,
+            a,
+            g,
+        })
+    }
+
+    /// Gauss–Newton with Levenberg–Marquardt damping from `h` on the point-to-curve
+    /// residual; abandons the candidate when it stays far above `best_cost`. Leaves
+    /// the nearest segments of the accepted parameters in `self.nearest`.
+    fn refine(&mut self, mut h: [f64; 8], best_cost: f64) -> Option<Refined> {
+        let mut mu: f64 = 1e-4;
+        let mut accepted: Option<(Pass, [f64; 8])> = None;
+        let mut iterations = 0;
+        let mut last_accepted = false;
+        for it in 0..=self.options.max_iterations {
+            // a wide nearest-segment search on the first pass only
+            let window = if it == 0 { SEARCH_WINDOW } else { TRACK_WINDOW };
+            let now = self.pass(&h, window, true);
+            let cost = now.as_ref().map_or(f64::INFINITY, |p| p.cost);
+            let previous = accepted.as_ref().map(|(p, _)| p.cost);
+            last_accepted = match previous {
+                None => cost.is_finite(),
+                Some(c0) => cost < c0,
+            };
+            if let (true, Some(now)) = (last_accepted, now) {
+                let done = previous.is_some_and(|c0| c0 - cost <= self.options.tolerance * c0)
+                    || cost <= 1e-30;
+                accepted = Some((now, h));
+                iterations = it;
+                mu = (mu * 0.3).max(1e-12);
+                // converged, or a candidate that stays far above the best one so far
+                if done || (it >= 2 && cost > 25.0 * best_cost) {
+                    break;
+                }
+            } else {
+                mu *= 10.0;
+                if mu > 1e8 {
+                    break;
+                }
+            }
+            if it == self.options.max_iterations {
+                break;
+            }
+            let (p0, h0) = accepted.as_ref()?;
+            let mut damped = p0.a;
+            for i in 0..8 {
+                damped[(i, i)] += mu * p0.a[(i, i)] + 1e-15;
+            }
+            let step = damped.cholesky()?.solve(&(-p0.g));
+            for (hi, (h0i, si)) in h.iter_mut().zip(h0.iter().zip(step.iter())) {
+                *hi = h0i + si;
+            }
+        }
+        let (pass, h) = accepted?;
+        if !last_accepted {
+            // the nearest segments of the accepted parameters
+            self.pass(&h, TRACK_WINDOW, false)?;
+        }
+        Some(Refined {
+            h,
+            cost: pass.cost,
+            dist2: pass.dist2,
+            iterations,
+        })
+    }
+}
+
+type M8 = SMatrix<f64, 8, 8>;
+type V8 = SVector<f64, 8>;
+
+/// The sums of one pass over the desired points (see `ContourRegistration::pass`).
+#[derive(Debug, Clone, Copy)]
+struct Pass {
+    /// Mean squared point-to-line residual.
+    cost: f64,
+    /// Mean squared point-to-segment distance.
+    dist2: f64,
+    a: M8,
+    g: V8,
+}
+
+/// One-shot registration (builds a [`ContourRegistration`]; reuse one in loops).
+pub fn register_contours(
+    current: &[Point2],
+    desired: &[Point2],
+    options: RegistrationOptions,
+) -> Result<Registration, RegistrationError> {
+    ContourRegistration::new(desired, options)?.register(current)
+}
+
+/// The target plane `nᵀP = d` in a camera frame from the target pose `cMo`
+/// (the target lies in its plane `z = 0`): `n = ±cRo·e_z` and `d = n·cto`,
+/// the sign chosen so that `d > 0` (metres, the camera centre's distance to the plane).
+pub fn target_plane(c_m_o: &Matrix4<f64>) -> Result<(Vector3<f64>, f64), GeometryError> {
+    crate::geometry::check_pose(c_m_o, "cMo")?;
+    let n = Vector3::new(c_m_o[(0, 2)], c_m_o[(1, 2)], c_m_o[(2, 2)]);
+    let t = Vector3::new(c_m_o[(0, 3)], c_m_o[(1, 3)], c_m_o[(2, 3)]);
+    let d = n.dot(&t);
+    if !(d.abs() > 0.0 && d.is_finite()) {
+        return Err(GeometryError::Homography(
+            "the camera centre lies in the target plane".into(),
+        ));
+    }
+    Ok(if d > 0.0 { (n, d) } else { (-n, -d) })
+}
+
+/// The pose of the current camera in the desired camera frame, `cdMc` (4×4),
+/// from the registration of `current` onto `desired`, with the target plane
+/// `nᵀP_d = d` known in the desired camera frame (unit `normal`, `distance > 0`
+/// metres). Returns the pose and the registration.
+pub fn contour_pose(
+    registration: &mut ContourRegistration,
+    current: &[Point2],
+    normal: &Vector3<f64>,
+    distance: f64,
+) -> Result<(Matrix4<f64>, Registration), RegistrationError> {
+    let reg = registration.register(current)?;
+    let (c_r_d, c_t_d) = decompose_homography(&reg.homography, normal, distance)?;
+    let c_m_d = compose(&c_r_d, &c_t_d);
+    Ok((inverse_rigid(&c_m_d), reg))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{pose_to_matrix, project_points};
+
+    fn blob(n: usize, phase: f64) -> Vec<[f64; 3]> {
+        (0..n)
+            .map(|i| {
+                let t = phase + std::f64::consts::TAU * i as f64 / n as f64;
+                let r = 0.1
+                    * (1.0 + 0.12 * (2.0 * t).cos() - 0.08 * (3.0 * t).sin()
+                        + 0.05 * (4.0 * t + 0.3).cos());
+                [r * t.cos(), r * t.sin(), 0.0]
+            })
+            .collect()
+    }
+
+    fn view(pose: [f64; 6], pts: &[[f64; 3]]) -> Vec<Point2> {
+        let m = pose_to_matrix(&pose).unwrap_or_else(|_| Matrix4::identity());
+        project_points(&m, pts).map(|(p, _)| p).unwrap_or_default()
+    }
+
+    #[test]
+    fn projected_points_register_exactly() -> Result<(), RegistrationError> {
+        let target = blob(128, 0.0);
+        let d_pose = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+        let c_pose = [0.03, -0.02, 1.1, 20.0, -15.0, 140.0];
+        let desired = view(d_pose, &target);
+        let mut current = view(c_pose, &target);
+        current.rotate_left(37);
+        let reg = register_contours(&current, &desired, RegistrationOptions::default())?;
+        assert!(reg.rms < 1e-12, "rms {}", reg.rms);
+        assert_eq!(reg.shift, 128 - 37);
+        // the exact homography maps desired onto current
+        let h = reg.homography;
+        for (m, d) in desired.iter().enumerate() {
+            let p = h * Vector3::new(d[0], d[1], 1.0);
+            let c = current[(m + reg.shift) % 128];
+            assert!((p.x / p.z - c[0]).abs() < 1e-9 && (p.y / p.z - c[1]).abs() < 1e-9);
+        }
+        // and the pose
+        let c_m_o = pose_to_matrix(&c_pose)?;
+        let d_m_o = pose_to_matrix(&d_pose)?;
+        let (n, dist) = target_plane(&d_m_o)?;
+        let mut r = ContourRegistration::new(&desired, RegistrationOptions::default())?;
+        let (d_m_c, _) = contour_pose(&mut r, &current, &n, dist)?;
+        let truth = d_m_o * inverse_rigid(&c_m_o);
+        assert!((d_m_c - truth).amax() < 1e-9, "{d_m_c} vs {truth}");
+        Ok(())
+    }
+
+    #[test]
+    fn independent_samplings_register_closely() -> Result<(), RegistrationError> {
+        // desired sampled at 200 points, current at 150 from another start, reversed
+        let desired = view([0.0, 0.0, 1.0, 0.0, 0.0, 0.0], &blob(200, 0.0));
+        let mut current = view([0.02, 0.01, 0.9, -25.0, 10.0, -120.0], &blob(150, 0.37));
+        current.reverse();
+        let reg = register_contours(&current, &desired, RegistrationOptions::default())?;
+        assert!(reg.reversed);
+        assert!(reg.rms < 2e-5, "rms {}", reg.rms);
+        Ok(())
+    }
+
+    #[test]
+    fn bad_options_and_contours_are_named() {
+        let d = view([0.0, 0.0, 1.0, 0.0, 0.0, 0.0], &blob(32, 0.0));
+        let bad = RegistrationOptions {
+            candidates: 0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            ContourRegistration::new(&d, bad),
+            Err(RegistrationError::BadOption {
+                name: "candidates",
+                ..
+            })
+        ));
+        let flat = vec![[0.02, 0.02]; 32];
+        assert!(matches!(
+            register_contours(&flat, &d, RegistrationOptions::default()),
+            Err(RegistrationError::Contour(ContourError::Degenerate {
+                name: "current",
+                ..
+            }))
+        ));
+        assert!(matches!(
+            register_contours(&d, &flat, RegistrationOptions::default()),
+            Err(RegistrationError::Contour(ContourError::Degenerate {
+                name: "desired",
+                ..
+            }))
+        ));
+    }
+}
