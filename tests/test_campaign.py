@@ -479,6 +479,123 @@ def test_a_failing_run_is_recorded_not_fatal(
     assert "## Errors" in result.markdown()
 
 
+#: A campaign with a blob seed drawn per trial (the base's blob, 32 points; short runs).
+RANDOM_BLOBS: dict[str, Any] = {
+    "name": "random-blobs",
+    "base": "paper-fig5-correspondence-free",
+    "methods": ["ibvs", "correspondence-free"],
+    "trials": 3,
+    "seed": 5,
+    "start": {"tilt_deg": [0.0, 20.0], "inplane_deg": [-60.0, 60.0], "distance_m": [0.9, 1.1]},
+    "target": {"shapes": ["blob"], "random_blob_seed": True, "n_points": 32, "sample_offset": 5},
+    "override": {"max_iterations": 60, "tolerance": 1e-3, "gain": 1.5},
+}
+
+
+def _independent_blob_seeds(campaign: Any, trial: int, valid: Any) -> int:
+    """The documented draw order (docs/campaign.md, Determinism), redone with numpy."""
+    rng = np.random.default_rng([campaign.seed, trial])
+    for bounds in (campaign.tilt_deg, (0.0, 360.0), campaign.inplane_deg, campaign.distance_m):
+        rng.uniform(*bounds)
+    rng.uniform(*campaign.offset_m)
+    rng.uniform(0.0, 360.0)  # offset direction
+    rng.integers(0, len(campaign.shapes))
+    rng.uniform(*campaign.pixel_sigma)
+    rng.integers(0, 2**31)  # noise seed
+    while True:
+        seed = int(rng.integers(0, 2**31))
+        if valid(seed):
+            return seed
+
+
+def test_random_blob_seed_gives_a_valid_recorded_blob_per_trial(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import fsvs.targets
+    from fsvs.targets import TargetError, blob, blob_coefficients
+
+    campaign = campaign_from_dict(RANDOM_BLOBS)
+    assert campaign.random_blob_seed and "seed" not in RANDOM_BLOBS["target"]
+    # Distinct per trial, and the same for the same campaign seed (whatever the number
+    # of trials); another campaign seed draws other blobs.
+    many = sample_starts(campaign.with_trials(200))
+    seeds = [s.target_seed for s in many]
+    assert all(isinstance(s, int) and 0 <= s < 2**31 for s in seeds)
+    assert len(set(seeds)) == len(seeds)
+    assert [s.target_seed for s in sample_starts(campaign_from_dict(RANDOM_BLOBS))] == seeds[:3]
+    other = sample_starts(campaign_from_dict({**RANDOM_BLOBS, "seed": 6}).with_trials(200))
+    assert not {s.target_seed for s in other} & set(seeds)
+    # Every seed gives a valid blob: the run's target has that seed and builds; its
+    # radius (from the harmonic coefficients, densely sampled) is positive everywhere
+    # and at least the 5 % of the size that fsvs.targets.blob asks for at the samples.
+    size = campaign.base_data["target"]["size"]
+    theta = np.linspace(0.0, 2.0 * np.pi, 4096, endpoint=False)
+    h = np.arange(2, 7)
+
+    def builds(seed: int) -> bool:
+        try:
+            blob(32, size, seed)
+        except TargetError:
+            return False
+        return True
+
+    for start in many:
+        assert start.target_seed == _independent_blob_seeds(campaign, start.trial, builds)
+        a, b = blob_coefficients(start.target_seed)
+        radius = size * (1.0 + np.cos(np.outer(theta, h)) @ a + np.sin(np.outer(theta, h)) @ b)
+        assert radius.min() > 0.0
+        points = blob(32, size, start.target_seed)
+        assert np.hypot(points[:, 0], points[:, 1]).min() >= 0.05 * size
+    for start in many[:3]:
+        data = trial_scenario_dict(campaign, start, "correspondence-free")
+        assert data["target"]["seed"] == start.target_seed
+        scenario = scenario_from_dict(data)
+        assert scenario.target.seed == start.target_seed
+        contour = fsvs.targets.make_target(scenario.target)
+        assert contour.shape == (32, 2) and np.isfinite(contour).all()
+    # A seed whose blob cannot be built is skipped: the next candidate of the same
+    # generator is taken (here every odd seed is refused).
+    real = fsvs.targets.make_target
+
+    def odd_seeds_fail(target: Any) -> Any:
+        if target.seed % 2:
+            raise TargetError("seed", "refused by the test")
+        return real(target)
+
+    monkeypatch.setattr(fsvs.targets, "make_target", odd_seeds_fail)
+    skipping = sample_starts(campaign.with_trials(20))
+    monkeypatch.undo()
+    assert all(s.target_seed % 2 == 0 for s in skipping)
+    assert [s.target_seed for s in skipping] == [
+        _independent_blob_seeds(campaign, i, lambda s: s % 2 == 0 and builds(s)) for i in range(20)
+    ]
+    assert any(s.target_seed != t for s, t in zip(skipping, seeds))  # some were skipped
+    # The seed is recorded in every run's row and in trials.csv, the same on a rerun;
+    # the runs of one trial share it, and the simulation uses that blob.
+    result = run_campaign(campaign, workers=1)
+    assert [r["target_seed"] for r in result.trials] == [s for s in seeds[:3] for _ in range(2)]
+    result.write(tmp_path / "a", plots=False)
+    run_campaign(campaign, workers=1).write(tmp_path / "b", plots=False)
+    columns = [[r["target_seed"] for r in read_csv(tmp_path / d / "trials.csv")] for d in "ab"]
+    assert columns[0] == columns[1] == [str(s) for s in seeds[:3] for _ in range(2)]
+    first = simulate(scenario_from_dict(trial_scenario_dict(campaign, many[0], "ibvs")))
+    base = {**RANDOM_BLOBS, "target": {"n_points": 32, "sample_offset": 5}}  # the base's seed 3
+    fixed = campaign_from_dict(base)
+    assert sample_starts(fixed)[0].target_seed is None
+    other_blob = simulate(
+        scenario_from_dict(trial_scenario_dict(fixed, sample_starts(fixed)[0], "ibvs"))
+    )
+    np.testing.assert_array_equal(first.poses[0], other_blob.poses[0])  # the same start ...
+    assert not np.allclose(first.points[0], other_blob.points[0])  # ... another blob
+    # The built-in campaign draws a blob per trial.
+    builtin = load_campaign("random-blobs-inplane180")
+    assert builtin.random_blob_seed and builtin.trials == 300
+    assert builtin.inplane_deg == (-180.0, 180.0) and builtin.methods == (
+        "ibvs",
+        "correspondence-free",
+    )
+
+
 # --------------------------------------------------------------------------------------------
 # Command line and the built-in campaign
 # --------------------------------------------------------------------------------------------

@@ -6,7 +6,7 @@ subclass (never a PyO3 PanicException, never a crash) with a message that names
 the offending argument. Rows in KNOWN_BUGS document where the core does not do
 so yet; they run as strict xfails so that a fix is noticed.
 
-Choices where DESIGN.md is silent (documented here, not tested as errors):
+Choices where docs/conventions.md is silent (documented here, not tested as errors):
 * descriptors, resampling, fractional shifts and the point laws (IBVS,
   FourierIBVS, PathFollowingServo) accept collinear / zero-area point sets:
   they need points, not an enclosed area. Everything that needs an area
@@ -35,6 +35,7 @@ from fsvs import (
     InteractionError,
     LawError,
     PathError,
+    RegistrationError,
     RotationError,
     ShiftError,
 )
@@ -668,6 +669,80 @@ _NC_DEPTH_BUG = (
     "CorrespondenceFreeIBVS raises InteractionError 'depth has 28 entries but there "
     "are 32 points')",
 )
+# Registration and pose without correspondences.
+PLANE = [0.0, 0.0, 1.0, 1.0]
+
+
+def reg_desired(desired):
+    return fsvs.register_contours(C, desired)
+
+
+def reg_register(current):
+    return fsvs.ContourRegistration(D).register(current)
+
+
+def reg_pose(current, plane):
+    return fsvs.ContourRegistration(D).pose(current, plane)
+
+
+BAD_INPUTS += [
+    *_points_rows(F.register_contours, "current", extra=(D,)),
+    *_points_rows(reg_desired, "desired"),
+    (F.register_contours, (COLLINEAR, D), ContourError, "current"),
+    (F.register_contours, (FLAT, D), ContourError, "current"),
+    (F.register_contours, (C, COLLINEAR), ContourError, "desired"),
+    (F.register_contours, (C, FLAT), ContourError, "desired"),
+    (F.register_contours, (FAR_PTS, D), ContourError, "current"),
+    (kw(F.register_contours, candidates=0), (C, D), RegistrationError, "candidates"),
+    (kw(F.register_contours, candidates=9), (C, D), RegistrationError, "candidates"),
+    (kw(F.register_contours, candidates=-1), (C, D), RegistrationError, "candidates"),
+    (kw(F.register_contours, candidates=True), (C, D), RegistrationError, "candidates"),
+    (kw(F.register_contours, candidates=2.5), (C, D), RegistrationError, "candidates"),
+    (kw(F.register_contours, max_iterations=0), (C, D), RegistrationError, "max_iterations"),
+    (kw(F.register_contours, max_iterations=10**6), (C, D), RegistrationError, "max_iterations"),
+    (kw(F.register_contours, tolerance=np.nan), (C, D), RegistrationError, "tolerance"),
+    (kw(F.register_contours, tolerance=-1.0), (C, D), RegistrationError, "tolerance"),
+    (kw(F.register_contours, tie_tolerance=1.5), (C, D), RegistrationError, "tie_tolerance"),
+    (kw(F.register_contours, tie_tolerance=np.nan), (C, D), RegistrationError, "tie_tolerance"),
+    (F.ContourRegistration, (NAN_PTS,), ContourError, "desired"),
+    (F.ContourRegistration, (FLAT,), ContourError, "desired"),
+    (F.ContourRegistration, (FEW,), ContourError, "desired"),
+    (kw(F.ContourRegistration, candidates=0), (D,), RegistrationError, "candidates"),
+    *_points_rows(reg_register, "current"),
+    (reg_register, (FLAT,), ContourError, "current"),
+    (reg_pose, (C, [0.0, 0.0, 1.0]), GeometryError, "desired_plane"),
+    (reg_pose, (C, "abc"), GeometryError, "desired_plane"),
+    (reg_pose, (C, [0.0, 0.0, 0.0, 1.0]), GeometryError, "desired_plane"),
+    (reg_pose, (NAN_PTS, PLANE), ContourError, "current"),
+    (F.contour_pose, (NAN_PTS, D, PLANE), ContourError, "current"),
+    (F.contour_pose, (C, FLAT, PLANE), ContourError, "desired"),
+    (F.contour_pose, (C, D, [0.0, 0.0, 1.0]), GeometryError, "desired_plane"),
+    (F.contour_pose, (C, D, [0.0, 0.0, 1.0, 0.0]), GeometryError, "desired_plane"),
+    (F.contour_pose, (C, D, [0.0, 0.0, 1.0, -1.0]), GeometryError, "desired_plane"),
+    (F.contour_pose, (C, D, [0.0, 0.0, 0.0, 1.0]), GeometryError, "desired_plane"),
+    (F.contour_pose, (C, D, [np.nan, 0.0, 1.0, 1.0]), GeometryError, "desired_plane"),
+    (F.contour_pose, (C, D, [0.0, 0.0, 1.0, np.inf]), GeometryError, "desired_plane"),
+    (kw(F.contour_pose, candidates=0), (C, D, PLANE), RegistrationError, "candidates"),
+    (
+        F.decompose_homography,
+        (np.full((3, 3), np.nan), [0, 0, 1], 1.0),
+        GeometryError,
+        "homography",
+    ),
+    (F.decompose_homography, (np.eye(2), [0, 0, 1], 1.0), GeometryError, "homography"),
+    (F.decompose_homography, (np.zeros((3, 3)), [0, 0, 1], 1.0), GeometryError, "rank"),
+    (F.decompose_homography, (np.eye(3), [0, 0, 0], 1.0), GeometryError, "normal"),
+    (F.decompose_homography, (np.eye(3), [0, 1], 1.0), GeometryError, "normal"),
+    (F.decompose_homography, (np.eye(3), [np.nan, 0, 1], 1.0), GeometryError, "normal"),
+    (F.decompose_homography, (np.eye(3), [0, 0, 1], -1.0), GeometryError, "distance"),
+    (F.decompose_homography, (np.eye(3), [0, 0, 1], np.nan), GeometryError, "distance"),
+    (F.target_plane, (T_NAN,), GeometryError, "cMo"),
+    (F.target_plane, (np.eye(3),), GeometryError, "cMo"),
+    (F.target_plane, (T_SCALED,), GeometryError, "cMo"),
+    (F.target_plane, (T_LASTROW,), GeometryError, "cMo"),
+    (F.target_plane, (np.eye(4),), GeometryError, "cMo"),  # camera in the target plane
+]
+
 # Constant and collinear current contours have no correspondence to find: the
 # shift search and the correspondence-free law reject them (they were accepted
 # before the fix of the shift search's degeneracy check).
@@ -862,6 +937,12 @@ PUBLIC_CALLABLES = {
     "pbvs_velocity",
     "pbvs_from_points",
     "AdaptiveGain",
+    "register_contours",
+    "reg_register",
+    "ContourRegistration",
+    "contour_pose",
+    "decompose_homography",
+    "target_plane",
 }
 
 
@@ -885,7 +966,7 @@ def test_table_size_and_coverage():
             isinstance(getattr(fsvs._fsvs, n), type)
             and issubclass(getattr(fsvs._fsvs, n), Exception)
         )
-        and n not in ("ShiftEstimate", "RotationEstimate")  # results, not constructible
+        and n not in ("ShiftEstimate", "RotationEstimate", "Registration")  # results
     }
     assert public <= names, f"no row for {sorted(public - names)}"
 

@@ -83,6 +83,7 @@ def main() -> None:
     print(f"| {counts['both']} | {counts['A only']} | {counts['B only']} | {counts['neither']} |")
 
     if not a_only:
+        print(f"\n{args.b} failed nowhere where {args.a} converged (nothing to replay).")
         return
     replayed = replay(args.replay, args.b, a_only) if args.replay else {}
     print(f"\n{args.b} failed where {args.a} converged ({len(a_only)} trials):\n")

@@ -204,7 +204,7 @@ class ContourRegistration:
         *,
         candidates: Optional[int] = None,
         max_iterations: Optional[int] = None,
-        tolerance: float = 1e-10,
+        tolerance: float = 1e-6,
         tie_tolerance: Optional[float] = None,
     ) -> ContourRegistration: ...
     def register(self, current: _Array) -> Registration: ...
@@ -216,7 +216,7 @@ def register_contours(
     *,
     candidates: Optional[int] = None,
     max_iterations: Optional[int] = None,
-    tolerance: float = 1e-10,
+    tolerance: float = 1e-6,
     tie_tolerance: Optional[float] = None,
 ) -> Registration: ...
 def contour_pose(
@@ -226,7 +226,7 @@ def contour_pose(
     *,
     candidates: Optional[int] = None,
     max_iterations: Optional[int] = None,
-    tolerance: float = 1e-10,
+    tolerance: float = 1e-6,
     tie_tolerance: Optional[float] = None,
 ) -> _F64: ...
 

@@ -139,41 +139,37 @@ pub fn validate(points: &[Point2], name: &'static str) -> Result<f64, ContourErr
             got: points.len(),
         });
     }
-    // One pass for finiteness, the bounding box and the area about the first point,
-    // then the area about the mean (`signed_area`). This runs once per control step.
+    // One pass for finiteness, the sum (mean), the bounding box and the area about
+    // the first point, then one for the area about the mean (the arithmetic of
+    // `signed_area`, in its order). This runs once per control step.
     let o = points[0];
-    let term =
-        |a: &Point2, b: &Point2| (a[0] - o[0]) * (b[1] - o[1]) - (b[0] - o[0]) * (a[1] - o[1]);
     let (mut x0, mut y0, mut x1, mut y1) = (o[0], o[1], o[0], o[1]);
+    let (mut sx, mut sy) = (0.0, 0.0);
     let mut finite = true;
     let mut twice0 = 0.0;
-    for w in points.windows(2) {
-        let p = w[1];
-        finite &= p[0].is_finite() & p[1].is_finite();
+    let mut prev = [0.0, 0.0]; // points[i−1] − o
+    for p in points {
+        let (x, y) = (p[0], p[1]);
+        finite &= x.is_finite() & y.is_finite();
         // plain comparisons (finiteness is checked): no NaN-aware min/max needed
-        if p[0] < x0 {
-            x0 = p[0];
-        }
-        if p[0] > x1 {
-            x1 = p[0];
-        }
-        if p[1] < y0 {
-            y0 = p[1];
-        }
-        if p[1] > y1 {
-            y1 = p[1];
-        }
-        twice0 += term(&w[0], &w[1]);
+        x0 = if x < x0 { x } else { x0 };
+        x1 = if x > x1 { x } else { x1 };
+        y0 = if y < y0 { y } else { y0 };
+        y1 = if y > y1 { y } else { y1 };
+        sx += x;
+        sy += y;
+        let d = [x - o[0], y - o[1]];
+        twice0 += prev[0] * d[1] - d[0] * prev[1];
+        prev = d;
     }
-    if !(finite && o[0].is_finite() && o[1].is_finite()) {
+    if !finite {
         // names the first non-finite point
         check_points(points, name)?;
     }
-    if let (Some(last), Some(first)) = (points.last(), points.first()) {
-        twice0 += term(last, first);
-    }
+    // the closing segment p_{N−1} → p_0 (p_0 − o = 0) adds nothing
     let area0 = 0.5 * twice0;
-    let area = signed_area(points);
+    let nf = points.len() as f64;
+    let area = signed_area_about(points, [sx / nf, sy / nf]);
     let extent = (x1 - x0).hypot(y1 - y0);
     // The area about the mean carries the rounding of the mean (about |m|·ε per
     // coordinate): far from the origin (|p| ≫ extent) that alone can pass for an

@@ -68,6 +68,15 @@ pub enum GeometryError {
     /// Too few or degenerate correspondences for a homography.
     #[error("homography: {0}")]
     Homography(String),
+    /// A plane `nᵀP = d` that cannot be used (zero or non-finite normal, distance
+    /// not positive and finite, or a camera in the plane).
+    #[error("{name}: {reason}")]
+    Plane {
+        /// Argument name.
+        name: &'static str,
+        /// What is wrong.
+        reason: &'static str,
+    },
     /// Arrays whose lengths must agree.
     #[error("{name} has {got} entries, expected {expected}")]
     Length {
@@ -453,6 +462,30 @@ pub fn estimate_homography(
     Ok(hm)
 }
 
+/// Checks a plane `nᵀP = d`: a finite non-zero `normal` and a positive finite
+/// `distance` (the errors name `normal_name` and `distance_name`). Returns the unit normal.
+pub fn check_plane(
+    normal: &Vector3<f64>,
+    distance: f64,
+    normal_name: &'static str,
+    distance_name: &'static str,
+) -> Result<Vector3<f64>, GeometryError> {
+    let nn = normal.norm();
+    if !(nn > 0.0 && nn.is_finite()) {
+        return Err(GeometryError::Plane {
+            name: normal_name,
+            reason: "the plane normal must be a finite non-zero vector",
+        });
+    }
+    if !(distance > 0.0 && distance.is_finite()) {
+        return Err(GeometryError::Plane {
+            name: distance_name,
+            reason: "the plane distance must be a positive finite number (metres)",
+        });
+    }
+    Ok(normal / nn)
+}
+
 /// Decomposes a plane homography with the plane known in the desired frame.
 ///
 /// With `nᵀP_d = d` the plane (unit normal `n`, distance `d > 0` metres) and
@@ -465,16 +498,10 @@ pub fn decompose_homography(
     normal: &Vector3<f64>,
     distance: f64,
 ) -> Result<(Matrix3<f64>, Vector3<f64>), GeometryError> {
-    if h.iter().any(|v| !v.is_finite()) || normal.iter().any(|v| !v.is_finite()) {
+    if h.iter().any(|v| !v.is_finite()) {
         return Err(GeometryError::NonFinite { name: "homography" });
     }
-    let nn = normal.norm();
-    if !(nn > 0.0) || !(distance > 0.0 && distance.is_finite()) {
-        return Err(GeometryError::Homography(
-            "the plane needs a non-zero normal and a positive finite distance".into(),
-        ));
-    }
-    let n = normal / nn;
+    let n = check_plane(normal, distance, "normal", "distance")?;
     // Orthonormal u1, u2 with u1 × u2 = n.
     let helper = if n.x.abs() < 0.9 {
         Vector3::x()

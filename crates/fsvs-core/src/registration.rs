@@ -20,7 +20,11 @@
 //!    then Gauss–Newton (Levenberg–Marquardt damped) on the point-to-curve
 //!    distance over the 8 homography parameters (`H₃₃ = 1` in Hartley-normalized
 //!    coordinates): the residual of each mapped desired point is its signed
-//!    distance along the normal of its nearest segment of the current polyline.
+//!    distance, along the normal of its nearest segment of the current polyline,
+//!    to the cubic through that segment and its two neighbouring vertices (the
+//!    chord at a corner): the curve between the samples, so that independently
+//!    sampled smooth contours register without the chords' sag (which biases a
+//!    point-to-polyline fit by about `κ·L²/8` per segment).
 //!    The nearest segment is searched locally around the last one, so an
 //!    iteration costs `O(N)`. A candidate that stays far worse than the best one
 //!    is abandoned after a few iterations.
@@ -38,10 +42,10 @@ use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector3};
 use thiserror::Error;
 
 use crate::contour::{reverse_keep_first, validate, ContourError, MAX_POINTS};
-use crate::geometry::{compose, decompose_homography, inverse_rigid, GeometryError};
+use crate::geometry::{check_plane, compose, decompose_homography, inverse_rigid, GeometryError};
 use crate::shift::{
     ShiftError, ShiftEstimator, ShiftMethod, CANDIDATE_FACTOR, DEFAULT_TIE_TOLERANCE, MAX_RERANK,
-    TIE_FLOOR,
+    TIE_FLOOR, WIDE_CANDIDATE_FACTOR,
 };
 use crate::Point2;
 
@@ -89,7 +93,8 @@ pub struct RegistrationOptions {
     /// Gauss–Newton iterations per candidate (1 to 1000; default 30).
     pub max_iterations: usize,
     /// Stop when an iteration lowers the mean squared residual by less than this
-    /// fraction (default 1e-10), or when the residual is at rounding level.
+    /// fraction (default 1e-6), when a step changes the homography by less than 1e-8
+    /// of the contour's size, or when the residual is at rounding level.
     pub tolerance: f64,
     /// Relative tie band on the final mean squared residual (default
     /// [`DEFAULT_TIE_TOLERANCE`], in `[0, 1)`), as in the shift search.
@@ -101,7 +106,7 @@ impl Default for RegistrationOptions {
         Self {
             candidates: MAX_CANDIDATES,
             max_iterations: 30,
-            tolerance: 1e-10,
+            tolerance: 1e-6,
             tie_tolerance: DEFAULT_TIE_TOLERANCE,
         }
     }
@@ -154,8 +159,8 @@ pub struct Registration {
     /// Sub-sample position of the image of `desired[0]` along the current
     /// contour, in samples of `current` as given (`shift` rounded).
     pub offset: f64,
-    /// RMS distance of the mapped desired points to the current polyline
-    /// (normalized image units).
+    /// RMS distance of the mapped desired points to the current contour (the
+    /// cubic through its samples; normalized image units).
     pub rms: f64,
     /// Gauss–Newton iterations of the chosen candidate.
     pub iterations: usize,
@@ -178,6 +183,11 @@ struct Segment {
     e: Point2,
     /// Length.
     len: f64,
+    /// The curve through the segment in its frame (`u` along `e` from `a`, offset
+    /// along the normal): `w(u) = u·(u − len)·(α + β·u)`, the cubic through the
+    /// segment's ends and its two neighbouring vertices (0 at a corner).
+    alpha: f64,
+    beta: f64,
 }
 
 impl Segment {
@@ -185,7 +195,15 @@ impl Segment {
     #[inline]
     fn distance2(&self, p: Point2) -> f64 {
         let (dx, dy) = (p[0] - self.a[0], p[1] - self.a[1]);
-        let along = (dx * self.e[0] + dy * self.e[1]).clamp(0.0, self.len);
+        let along = dx * self.e[0] + dy * self.e[1];
+        // plain comparisons: the points are finite (a NaN-aware clamp costs more)
+        let along = if along < 0.0 {
+            0.0
+        } else if along > self.len {
+            self.len
+        } else {
+            along
+        };
         let (fx, fy) = (dx - along * self.e[0], dy - along * self.e[1]);
         fx * fx + fy * fy
     }
@@ -200,12 +218,57 @@ impl Segment {
         }
     }
 
-    /// Signed distance of `p` to the segment's line (along its normal `(−e_y, e_x)`).
+    /// Signed distance of `p` to the cubic through the segment, measured along the
+    /// normal, and the residual's gradient `∂r/∂p = n − w'(u)·e`.
     #[inline]
-    fn line_distance(&self, p: Point2) -> f64 {
-        (p[1] - self.a[1]) * self.e[0] - (p[0] - self.a[0]) * self.e[1]
+    fn curve_distance(&self, p: Point2) -> (f64, Point2) {
+        let (dx, dy) = (p[0] - self.a[0], p[1] - self.a[1]);
+        let along = dx * self.e[0] + dy * self.e[1];
+        let line = dy * self.e[0] - dx * self.e[1];
+        let n = [-self.e[1], self.e[0]];
+        if !(along > 0.0 && along < self.len) {
+            return (line, n);
+        }
+        let (u, l) = (along, self.len);
+        let poly = self.alpha + self.beta * u;
+        let w = u * (u - l) * poly;
+        let dw = (2.0 * u - l) * poly + u * (u - l) * self.beta;
+        (line - w, [n[0] - dw * self.e[0], n[1] - dw * self.e[1]])
+    }
+
+    /// The cubic's coefficients from the neighbouring vertices `prev` (before `a`)
+    /// and `next` (after the segment's end); the chord (0, 0) where the contour
+    /// turns by more than 45° at either end (a corner) or the fit is degenerate.
+    fn fit_curve(&mut self, prev: Point2, next: Point2) {
+        let local = |v: Point2| {
+            let (dx, dy) = (v[0] - self.a[0], v[1] - self.a[1]);
+            (
+                dx * self.e[0] + dy * self.e[1],
+                dy * self.e[0] - dx * self.e[1],
+            )
+        };
+        let ((u1, w1), (u2, w2)) = (local(prev), local(next));
+        let l = self.len;
+        // a turn of more than 45° at an end: |w| > |u| for that neighbour, in the
+        // frame of this segment (u measured from the nearer end)
+        let corner = w1.abs() >= -u1 || w2.abs() >= u2 - l;
+        let (q1, q2) = (u1 * (u1 - l), u2 * (u2 - l));
+        if corner || !(q1 > 0.0 && q2 > 0.0 && u2 > u1) {
+            return;
+        }
+        let (k1, k2) = (w1 / q1, w2 / q2);
+        let beta = (k2 - k1) / (u2 - u1);
+        let alpha = k1 - beta * u1;
+        if alpha.is_finite() && beta.is_finite() {
+            self.alpha = alpha;
+            self.beta = beta;
+        }
     }
 }
+
+/// Gauss–Newton stops when a step changes no homography parameter (Hartley frames,
+/// points at distance √2 on average) by more than this: 1e-8 of the contour's size.
+const STEP_TOLERANCE: f64 = 1e-8;
 
 /// Segments looked at past the last improvement when a search starts from a
 /// correspondence guess; [`TRACK_WINDOW`] while tracking between iterations.
@@ -291,9 +354,8 @@ fn map(h: &[f64; 8], p: Point2) -> Option<(Point2, f64)> {
 #[derive(Debug, Clone, Copy)]
 struct Refined {
     h: [f64; 8],
+    /// Mean squared point-to-curve residual (Hartley units).
     cost: f64,
-    /// Mean squared point-to-segment distance (Hartley units).
-    dist2: f64,
     iterations: usize,
 }
 
@@ -308,6 +370,8 @@ pub struct ContourRegistration {
     desired_orientation: f64,
     /// The desired contour in its Hartley frame.
     dn: Vec<Point2>,
+    /// Its monomials `(x², xy, y², x, y, 1)` (the Gauss–Newton sums).
+    dmono: Vec<[f64; 6]>,
     td: Matrix3<f64>,
     estimator: ShiftEstimator,
     /// The current contour, oriented like the desired one (`current.len()` points).
@@ -336,11 +400,16 @@ impl ContourRegistration {
         let n = desired.len();
         let td = hartley(desired);
         let dn: Vec<Point2> = desired.iter().map(|&p| apply(&td, p)).collect();
+        let dmono = dn
+            .iter()
+            .map(|&[x, y]| [x * x, x * y, y * y, x, y, 1.0])
+            .collect();
         Ok(Self {
             options,
             n,
             desired_orientation: area.signum(),
             dn,
+            dmono,
             td,
             estimator: ShiftEstimator::new(desired, ShiftMethod::Affine)?,
             cur: Vec::with_capacity(n),
@@ -399,7 +468,9 @@ impl ContourRegistration {
         // first; those within CANDIDATE_FACTOR of the best are refined.
         self.estimator.score_prechecked(&self.work)?;
         let mut ranked = [(0usize, f64::INFINITY); MAX_CANDIDATES];
-        let found = self.estimator.projective_candidates(&mut ranked);
+        let found = self
+            .estimator
+            .projective_candidates(&mut ranked, WIDE_CANDIDATE_FACTOR);
         if found == 0 {
             return Err(RegistrationError::NoHomography);
         }
@@ -424,13 +495,25 @@ impl ContourRegistration {
             } else {
                 [1.0, 0.0]
             };
-            self.segs.push(Segment { a, e, len });
+            self.segs.push(Segment {
+                a,
+                e,
+                len,
+                alpha: 0.0,
+                beta: 0.0,
+            });
         }
-        let tc_inv =
-            tc.try_inverse()
-                .ok_or(RegistrationError::Geometry(GeometryError::Homography(
-                    "degenerate normalization of current".into(),
-                )))?;
+        // the cubic through each segment and its neighbouring vertices
+        for i in 0..nc {
+            let prev = self.segs[(i + nc - 1) % nc].a;
+            let next = self.segs[(i + 2) % nc].a;
+            self.segs[i].fit_curve(prev, next);
+        }
+        let tc_inv = tc.try_inverse().ok_or_else(|| {
+            RegistrationError::Geometry(GeometryError::Homography(
+                "degenerate normalization of current".into(),
+            ))
+        })?;
 
         let mut results: [Option<(Refined, f64, usize)>; MAX_CANDIDATES] = [None; MAX_CANDIDATES];
         let mut best_cost = f64::INFINITY;
@@ -472,9 +555,9 @@ impl ContourRegistration {
             };
         }
         let (r, rotation, s) = chosen.ok_or(RegistrationError::NoHomography)?;
-        let dist2 = if r.cost == best_cost {
+        let cost = if r.cost == best_cost {
             self.nearest.copy_from_slice(&self.best_nearest);
-            r.dist2
+            r.cost
         } else {
             // a twin of the best: its nearest segments by a search from its shift
             for m in 0..n {
@@ -484,7 +567,7 @@ impl ContourRegistration {
                 .ok_or(RegistrationError::NoHomography)?;
             self.pass(&r.h, TRACK_WINDOW, false)
                 .ok_or(RegistrationError::NoHomography)?
-                .dist2
+                .cost
         };
         let mut homography = self.denormalize(&r.h, &tc_inv);
         let norm = homography.norm();
@@ -496,7 +579,7 @@ impl ContourRegistration {
             homography = -homography;
         }
         // RMS point-to-curve distance in normalized image units, and where desired[0] lands.
-        let rms = dist2.sqrt() / tc[(0, 0)];
+        let rms = cost.sqrt() / tc[(0, 0)];
         let first = match map(&r.h, self.dn[0]) {
             Some((p, _)) => (self.nearest[0], self.segs[self.nearest[0]].foot(p)),
             None => (self.nearest[0], 0.0),
@@ -590,52 +673,81 @@ impl ContourRegistration {
 
     /// One pass over the desired points at `h`: the nearest segments are updated
     /// (searched `window` segments past the last improvement), and the sums of the
-    /// squared point-to-line residuals and point-to-segment distances are returned,
+    /// squared point-to-curve residuals is returned,
     /// with JᵀJ and Jᵀr of the residuals when `jacobian` is set. `None` if a point
     /// maps to infinity.
     fn pass(&mut self, h: &[f64; 8], window: usize, jacobian: bool) -> Option<Pass> {
-        let mut upper = [0.0f64; 36];
-        let mut g = V8::zeros();
-        let (mut cost, mut dist2) = (0.0, 0.0);
-        for (d, j) in self.dn.iter().zip(self.nearest.iter_mut()) {
+        // With q = (x, y, 1) and the normal (n_x, n_y) scaled by 1/w, the residual's
+        // gradient is J = [n_x·q, n_y·q, b·(x, y)] (b = −n·p), so JᵀJ and Jᵀr are
+        // weighted sums of the desired monomials M = (x², xy, y², x, y, 1):
+        // sums[k][i] = Σ w_k·M_i for w = (n_x², n_x n_y, n_y², n_x b, n_y b, b²), and
+        // rsums[k][i] = Σ r·(n_x, n_y, b)_k·(x, y, 1)_i.
+        let mut sums = [[0.0f64; 6]; 6];
+        let mut rsums = [[0.0f64; 3]; 3];
+        let mut cost = 0.0;
+        for ((d, mono), j) in self.dn.iter().zip(&self.dmono).zip(self.nearest.iter_mut()) {
             let (p, iw) = map(h, *d)?;
-            let (k, d2) = nearest_segment(&self.segs, p, *j, window);
+            let (k, _) = nearest_segment(&self.segs, p, *j, window);
             *j = k;
-            let seg = &self.segs[k];
-            let r = seg.line_distance(p);
+            let (r, grad) = self.segs[k].curve_distance(p);
             cost += r * r;
-            dist2 += d2;
             if jacobian {
-                // ∂r/∂p = (−e_y, e_x); ∂p/∂h from p = (h₀x + h₁y + h₂, h₃x + h₄y + h₅)/w
-                let (nx, ny) = (-seg.e[1] * iw, seg.e[0] * iw);
+                let (nx, ny) = (grad[0] * iw, grad[1] * iw);
                 let b = -(nx * p[0] + ny * p[1]);
-                let (x, y) = (d[0], d[1]);
-                let jr = [nx * x, nx * y, nx, ny * x, ny * y, ny, b * x, b * y];
-                let mut idx = 0;
-                for (i, &ji) in jr.iter().enumerate() {
-                    for &jk in &jr[i..] {
-                        upper[idx] += ji * jk;
-                        idx += 1;
+                let w = [nx * nx, nx * ny, ny * ny, nx * b, ny * b, b * b];
+                for (row, wk) in sums.iter_mut().zip(w) {
+                    for (acc, m) in row.iter_mut().zip(mono) {
+                        *acc += wk * m;
                     }
-                    g[i] += r * ji;
+                }
+                for (row, rk) in rsums.iter_mut().zip([r * nx, r * ny, r * b]) {
+                    for (acc, m) in row.iter_mut().zip(&mono[3..]) {
+                        *acc += rk * m;
+                    }
                 }
             }
         }
         let mut a = M8::zeros();
+        let mut g = V8::zeros();
         if jacobian {
-            let mut idx = 0;
-            for i in 0..8 {
-                for k in i..8 {
-                    a[(i, k)] = upper[idx];
-                    a[(k, i)] = upper[idx];
-                    idx += 1;
+            // index of M for the entries of q·qᵀ and q·(x, y)ᵀ
+            const QQ: [[usize; 3]; 3] = [[0, 1, 3], [1, 2, 4], [3, 4, 5]];
+            const QP: [[usize; 2]; 3] = [[0, 1], [1, 2], [3, 4]];
+            for (block, (r0, c0)) in [(0usize, (0usize, 0usize)), (1, (0, 3)), (2, (3, 3))] {
+                for i in 0..3 {
+                    for k in 0..3 {
+                        a[(r0 + i, c0 + k)] = sums[block][QQ[i][k]];
+                    }
                 }
             }
+            for (block, r0) in [(3usize, 0usize), (4, 3)] {
+                for i in 0..3 {
+                    for k in 0..2 {
+                        a[(r0 + i, 6 + k)] = sums[block][QP[i][k]];
+                    }
+                }
+            }
+            for i in 0..2 {
+                for k in 0..2 {
+                    a[(6 + i, 6 + k)] = sums[5][QP[i][k]];
+                }
+            }
+            for i in 0..8 {
+                for k in 0..i {
+                    a[(i, k)] = a[(k, i)];
+                }
+            }
+            // Jᵀr = [Σ r n_x q, Σ r n_y q, Σ r b (x, y)]
+            for i in 0..3 {
+                g[i] = rsums[0][i];
+                g[3 + i] = rsums[1][i];
+            }
+            g[6] = rsums[2][0];
+            g[7] = rsums[2][1];
         }
         let n = self.n as f64;
         Some(Pass {
             cost: cost / n,
-            dist2: dist2 / n,
             a,
             g,
         })
@@ -684,6 +796,10 @@ impl ContourRegistration {
                 damped[(i, i)] += mu * p0.a[(i, i)] + 1e-15;
             }
             let step = damped.cholesky()?.solve(&(-p0.g));
+            if last_accepted && step.amax() < STEP_TOLERANCE {
+                // converged: the accepted parameters are within the step of the optimum
+                break;
+            }
             for (hi, (h0i, si)) in h.iter_mut().zip(h0.iter().zip(step.iter())) {
                 *hi = h0i + si;
             }
@@ -696,7 +812,6 @@ impl ContourRegistration {
         Some(Refined {
             h,
             cost: pass.cost,
-            dist2: pass.dist2,
             iterations,
         })
     }
@@ -708,10 +823,8 @@ type V8 = SVector<f64, 8>;
 /// The sums of one pass over the desired points (see `ContourRegistration::pass`).
 #[derive(Debug, Clone, Copy)]
 struct Pass {
-    /// Mean squared point-to-line residual.
+    /// Mean squared point-to-curve residual.
     cost: f64,
-    /// Mean squared point-to-segment distance.
-    dist2: f64,
     a: M8,
     g: V8,
 }
@@ -734,9 +847,10 @@ pub fn target_plane(c_m_o: &Matrix4<f64>) -> Result<(Vector3<f64>, f64), Geometr
     let t = Vector3::new(c_m_o[(0, 3)], c_m_o[(1, 3)], c_m_o[(2, 3)]);
     let d = n.dot(&t);
     if !(d.abs() > 0.0 && d.is_finite()) {
-        return Err(GeometryError::Homography(
-            "the camera centre lies in the target plane".into(),
-        ));
+        return Err(GeometryError::Plane {
+            name: "cMo",
+            reason: "the camera centre lies in the target plane",
+        });
     }
     Ok(if d > 0.0 { (n, d) } else { (-n, -d) })
 }
@@ -751,6 +865,7 @@ pub fn contour_pose(
     normal: &Vector3<f64>,
     distance: f64,
 ) -> Result<(Matrix4<f64>, Registration), RegistrationError> {
+    check_plane(normal, distance, "desired_plane", "desired_plane")?;
     let reg = registration.register(current)?;
     let (c_r_d, c_t_d) = decompose_homography(&reg.homography, normal, distance)?;
     let c_m_d = compose(&c_r_d, &c_t_d);

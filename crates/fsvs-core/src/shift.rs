@@ -50,6 +50,10 @@ pub const TIE_FLOOR: f64 = 1e-10;
 /// affine residual is at most this many times the best one's.
 pub const CANDIDATE_FACTOR: f64 = 4.0;
 
+/// The registration's affine candidate factor (see
+/// [`ShiftEstimator::projective_candidates`]).
+pub const WIDE_CANDIDATE_FACTOR: f64 = 1e4;
+
 /// Most affine candidates re-ranked by the projective residual.
 pub const MAX_RERANK: usize = 8;
 
@@ -153,7 +157,6 @@ pub struct ShiftEstimator {
     kern_x: Vec<Complex64>,
     /// `−½i·D_{−k}`: the kernel for `Fc_y = (C_k − conj C_{−k})/(2i)` (exact).
     kern_y: Vec<Complex64>,
-    d_energy: f64,
     g_inv: [[f64; 2]; 2],
     /// Monomials `(x², xy, y², x, y)` of the centred unit-energy desired points
     /// (the projective re-ranking).
@@ -229,7 +232,6 @@ impl ShiftEstimator {
             d_spec,
             kern_x,
             kern_y,
-            d_energy: gxx + gyy,
             g_inv,
             d_frame: (m, scale),
             c_frame: ([0.0, 0.0], 1.0),
@@ -341,7 +343,6 @@ impl ShiftEstimator {
             *p2 = *p;
         }
         self.c_frame = (m, scale);
-        let c_energy = 1.0;
         self.fft.forward(&mut self.buf_c);
         self.buf_c[0] = Complex64::new(0.0, 0.0);
         match self.method {
@@ -350,7 +351,8 @@ impl ShiftEstimator {
                     self.buf_a[k] = self.buf_c[k] * self.d_spec[k].conj();
                 }
                 self.fft.inverse(&mut self.buf_a);
-                let norm = 1.0 / (nf * (c_energy * self.d_energy).sqrt());
+                // both contours have unit energy
+                let norm = 1.0 / nf;
                 for ((q, rv), &a) in self
                     .quality
                     .iter_mut()
@@ -429,7 +431,8 @@ impl ShiftEstimator {
                     let a11 = myx * gi[0][1] + myy * gi[1][1];
                     let det = mxx * myy - mxy * myx;
                     let explained = a00 * mxx + a01 * mxy + a10 * myx + a11 * myy;
-                    let fit = (explained / c_energy).clamp(0.0, 1.0);
+                    // the current contour has unit energy: the fit is the explained energy
+                    let fit = explained.clamp(0.0, 1.0);
                     // mirrors (det ≤ 0) score 0; branch-free so the loop vectorizes
                     *q = if det > 0.0 { fit } else { 0.0 };
                     // rotation = atan2(a10 − a01, a00 + a11), evaluated on demand
@@ -577,7 +580,7 @@ impl ShiftEstimator {
     /// projective residual `u_p(s)`; then the tie rule applies to `u_p`.
     fn select_projective(&self) -> (usize, usize) {
         let mut finals = [(0usize, f64::INFINITY); MAX_RERANK];
-        let count = self.projective_candidates(&mut finals);
+        let count = self.projective_candidates(&mut finals, CANDIDATE_FACTOR);
         if count == 0 {
             return (argmax(&self.quality), 1);
         }
@@ -604,14 +607,22 @@ impl ShiftEstimator {
     /// The affine method's candidates of the last call, re-ranked by the projective
     /// residual: `(shift, u_p)` pairs written to `out`, lowest `u_p` first, each shift
     /// once; returns how many. Candidates are the local optima of the affine score
-    /// whose residual is within [`CANDIDATE_FACTOR`] times the best one's (at most
-    /// [`MAX_RERANK`]); each descends to the nearest local minimum of `u_p`.
+    /// whose residual is within `affine_factor` times the best one's (at most
+    /// [`MAX_RERANK`]); those whose projective residual is then within
+    /// [`CANDIDATE_FACTOR`] of the best one's descend to the nearest local minimum of
+    /// `u_p`. The shift search uses `affine_factor` = [`CANDIDATE_FACTOR`]; the
+    /// registration a wider one ([`WIDE_CANDIDATE_FACTOR`]: under a tilted desired
+    /// view the affine residuals of a symmetric shape's exact twins can differ 300×).
     ///
     /// A lone candidate whose affine optimum is sharp next to its residual (the rise
     /// of the residual to either neighbour is at least `u_best / DESCENT_GATE`) keeps
     /// its shift and affine residual: the perspective part of the residual is then
     /// too small to move the optimum by more than a sample. Allocation-free.
-    pub fn projective_candidates(&self, out: &mut [(usize, f64); MAX_RERANK]) -> usize {
+    pub fn projective_candidates(
+        &self,
+        out: &mut [(usize, f64); MAX_RERANK],
+        affine_factor: f64,
+    ) -> usize {
         let q = &self.quality;
         let n = self.n;
         let mut optima = [0usize; MAX_RERANK];
@@ -620,9 +631,13 @@ impl ShiftEstimator {
             return 0;
         }
         let u_best = 1.0 - q[optima[0]];
-        let limit = u_best * CANDIDATE_FACTOR + TIE_FLOOR;
-        let lone = found == 1 || !(1.0 - q[optima[1]] <= limit);
-        if lone {
+        let limit = u_best * affine_factor + TIE_FLOOR;
+        let count = optima[..found]
+            .iter()
+            .take_while(|&&s| 1.0 - q[s] <= limit)
+            .count()
+            .max(1);
+        if count == 1 {
             let s = optima[0];
             let rise = (1.0 - q[(s + 1) % n]).min(1.0 - q[(s + n - 1) % n]) - u_best;
             if u_best <= DESCENT_GATE * rise {
@@ -630,19 +645,25 @@ impl ShiftEstimator {
                 return 1;
             }
         }
-        let mut count = 0;
-        for &s0 in &optima[..found] {
-            if !(1.0 - q[s0] <= limit) {
-                break;
+        let mut first = [0.0f64; MAX_RERANK];
+        for (u, &s) in first.iter_mut().zip(&optima[..count]) {
+            *u = self.projective_residual(s);
+        }
+        let best = first[..count].iter().fold(f64::INFINITY, |b, &u| b.min(u));
+        let keep = best * CANDIDATE_FACTOR + TIE_FLOOR;
+        let mut written = 0;
+        for (&s0, &u0) in optima[..count].iter().zip(&first) {
+            if !(u0 <= keep) {
+                continue;
             }
             let (s, u) = self.descend(s0);
-            if !out[..count].iter().any(|&(f, _)| f == s) {
-                out[count] = (s, u);
-                count += 1;
+            if !out[..written].iter().any(|&(f, _)| f == s) {
+                out[written] = (s, u);
+                written += 1;
             }
         }
-        out[..count].sort_unstable_by(|a, b| a.1.total_cmp(&b.1));
-        count
+        out[..written].sort_unstable_by(|a, b| a.1.total_cmp(&b.1));
+        written
     }
 
     /// From `s`, steps to the neighbour with the lower projective residual while

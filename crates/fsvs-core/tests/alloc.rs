@@ -6,6 +6,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
+use fsvs_core::contour::resample;
 use fsvs_core::geometry::{pose_to_matrix, project_points};
 use fsvs_core::interaction::{Depths, DofMask};
 use fsvs_core::laws::{
@@ -13,7 +14,8 @@ use fsvs_core::laws::{
     PathFollowingServo, PathOptions, Pbvs, RotationSource, StraightLineServo,
 };
 use fsvs_core::moments::Plane;
-use fsvs_core::shift::ShiftMethod;
+use fsvs_core::registration::{contour_pose, ContourRegistration, RegistrationOptions};
+use fsvs_core::shift::{ShiftEstimator, ShiftMethod};
 use fsvs_core::Point2;
 use nalgebra::Vector3;
 
@@ -238,6 +240,38 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
         "pbvs homography".into(),
         allocations(|| {
             assert!(law.velocity_from_points(&c, &d).is_ok());
+        }),
+    ));
+
+    // registration and pose without correspondences: projected points (rolled), a
+    // reversed listing, and another sampling of the outline with another length
+    let mut reg = ContourRegistration::new(&d, RegistrationOptions::default())?;
+    let mut reversed = rolled.clone();
+    reversed.reverse();
+    let resampled = resample(&c, c.len() + 37)?;
+    for (name, cur) in [
+        ("registration projected", &rolled),
+        ("registration reversed", &reversed),
+        ("registration resampled", &resampled),
+    ] {
+        report.push((
+            name.into(),
+            allocations(|| {
+                assert!(reg.register(cur).is_ok());
+            }),
+        ));
+    }
+    report.push((
+        "contour pose".into(),
+        allocations(|| {
+            assert!(contour_pose(&mut reg, &rolled, &Vector3::z(), 1.0).is_ok());
+        }),
+    ));
+    let mut est = ShiftEstimator::new(&d, ShiftMethod::Affine)?;
+    report.push((
+        "shift search".into(),
+        allocations(|| {
+            assert!(est.estimate(&rolled).is_ok());
         }),
     ));
 

@@ -17,8 +17,8 @@ use crate::errors::{MapPyErr, RegistrationError};
 /// index of the current point nearest to the image of ``desired[0]`` (for contours of
 /// equal length listed the same way round, the cyclic shift of :func:`estimate_shift`);
 /// ``offset``: that position along the current contour in samples (sub-sample).
-/// ``rms``: RMS distance of the mapped desired points to the current polyline
-/// (normalized image units). ``iterations``: Gauss-Newton iterations of the chosen
+/// ``rms``: RMS distance of the mapped desired points to the current contour (the cubic
+/// through its samples; normalized image units). ``iterations``: Gauss-Newton iterations of the chosen
 /// candidate; ``candidates``: candidates refined; ``ties``: candidates that ended equally
 /// good (a symmetric shape: the smallest rotation was taken); ``rotation_deg``: the
 /// in-plane rotation implied by ``H``; ``reversed``: the current contour runs the other
@@ -135,7 +135,7 @@ pub struct ContourRegistration {
 #[pymethods]
 impl ContourRegistration {
     #[new]
-    #[pyo3(signature = (desired, *, candidates = None, max_iterations = None, tolerance = 1e-10, tie_tolerance = None))]
+    #[pyo3(signature = (desired, *, candidates = None, max_iterations = None, tolerance = 1e-6, tie_tolerance = None))]
     fn new(
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
@@ -200,7 +200,7 @@ impl ContourRegistration {
 /// residual wins, and candidates within ``tie_tolerance`` (default 0.05) of it tie, the
 /// smallest rotation taken.
 #[pyfunction]
-#[pyo3(signature = (current, desired, *, candidates = None, max_iterations = None, tolerance = 1e-10, tie_tolerance = None))]
+#[pyo3(signature = (current, desired, *, candidates = None, max_iterations = None, tolerance = 1e-6, tie_tolerance = None))]
 pub fn register_contours(
     py: Python<'_>,
     current: &Bound<'_, PyAny>,
@@ -225,7 +225,7 @@ pub fn register_contours(
 /// known in the desired camera frame (``n . P = d``, unit normal, ``d > 0`` metres; see
 /// :func:`target_plane`). The options are those of :func:`register_contours`.
 #[pyfunction]
-#[pyo3(signature = (current, desired, desired_plane, *, candidates = None, max_iterations = None, tolerance = 1e-10, tie_tolerance = None))]
+#[pyo3(signature = (current, desired, desired_plane, *, candidates = None, max_iterations = None, tolerance = 1e-6, tie_tolerance = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn contour_pose<'py>(
     py: Python<'py>,
@@ -250,6 +250,9 @@ pub fn contour_pose<'py>(
     matrix_to_py(py, &m)
 }
 
+/// `(cRd, ctd)` as numpy arrays.
+type RotationAndTranslation<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// Decomposes a plane homography ``H`` (3, 3) (``current ~ H desired``) with the plane
 /// ``normal . P_d = distance`` known in the desired camera frame: returns ``(cRd, ctd)``,
 /// the rotation ``(3, 3)`` and translation ``(3,)`` (metres) of the desired camera frame
@@ -260,7 +263,7 @@ pub fn decompose_homography<'py>(
     homography: &Bound<'py, PyAny>,
     normal: &Bound<'py, PyAny>,
     distance: f64,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<RotationAndTranslation<'py>> {
     let h = matrix3(homography, "homography")?;
     let n = Vector3::from(vector::<3>(normal, "normal")?);
     let (r, t) = geo::decompose_homography(&h, &n, distance).py_err()?;
