@@ -5,7 +5,7 @@ Times, in one process and on the same inputs:
 * ``fsvs.CorrespondenceFreeIBVS(desired, depth).velocity(current)`` (affine shift
   search, desired interaction matrix, all six DOF) against a vectorized numpy
   implementation of the same step written here: centred contours, real FFTs, the
-  affine shift score of DESIGN.md over all N shifts, the same tie rule, roll,
+  affine shift score of docs/conventions.md over all N shifts, the same tie rule, roll,
   error, precomputed pseudo-inverse of the desired interaction matrix,
   ``v = -gain * P @ e``;
 * ``fsvs.IBVS(desired, depth).velocity(current)`` against ``-gain * P @ e`` in numpy;
@@ -61,7 +61,7 @@ def views(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 
 
 def interaction_matrix(points: np.ndarray, depth: np.ndarray) -> np.ndarray:
-    """Stacked point interaction matrix (2N, 6), rows x0, y0, x1, y1, ... (DESIGN.md)."""
+    """Stacked point interaction matrix (2N, 6), rows x0, y0, x1, y1, ... (docs/conventions.md)."""
     x, y = points[:, 0], points[:, 1]
     iz = 1.0 / depth
     zero = np.zeros_like(x)
@@ -89,7 +89,7 @@ class NumpyIBVS:
 
 
 class NumpyCorrespondenceFree:
-    """The correspondence-free step (affine shift score of DESIGN.md), vectorized numpy.
+    """The correspondence-free step (affine shift score of docs/conventions.md), vectorized numpy.
 
     Per step: centre, orient (shoelace sign), rfft of both coordinates, the four
     circular cross-correlations M_ab(s) = irfft(Fc_a * conj(Fd_b)) for all N shifts,

@@ -2,7 +2,7 @@
 
 Nothing here calls fsvs: these are the "expected value" side of the tests in
 test_descriptors.py, test_shift.py, test_interaction.py, test_laws.py and
-test_errors.py. Conventions follow /work/shared/DESIGN.md (camera frame x right,
+test_errors.py. Conventions follow docs/conventions.md (camera frame x right,
 y down, z forward; interleaved point rows x0, y0, x1, y1, ...; shift s means
 desired[m] <-> current[(m + s) % N]).
 """
@@ -158,7 +158,7 @@ def transform(t: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def interaction_formula(points: np.ndarray, depth) -> np.ndarray:
-    """DESIGN.md point interaction matrix, rows interleaved x0, y0, x1, y1, ..."""
+    """docs/conventions.md point interaction matrix, rows interleaved x0, y0, x1, y1, ..."""
     points = np.asarray(points, dtype=float)
     n = len(points)
     z = np.broadcast_to(np.asarray(depth, dtype=float), (n,))

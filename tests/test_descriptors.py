@@ -326,7 +326,7 @@ def test_fractional_shift_of_bandlimited_contour_is_the_analytic_curve(blc, delt
 def test_fractional_shift_interpolates_x_and_y_as_real_signals(n, delta):
     """Even N: the Nyquist bin is split symmetrically (cos(pi t)), x and y stay real-interpolated.
 
-    DESIGN.md's literal ramp e^{2 pi i k delta/N} with k = +N/2 would mix x into
+    the literal ramp e^{2 pi i k delta/N} with k = +N/2 would mix x into
     y at the Nyquist bin; the core (correctly) interpolates each real coordinate.
     """
     rng = np.random.default_rng(n)

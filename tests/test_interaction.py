@@ -1,6 +1,6 @@
 """The point interaction matrix and the pseudo-inverse.
 
-L is checked against the DESIGN.md formula written out here, and against a
+L is checked against the docs/conventions.md formula written out here, and against a
 finite-difference derivative of the projection under a small camera motion,
 with the simulator convention P_c' = exp(v dt)^-1 P_c and our own SE(3)
 exponential (a truncated matrix-exponential series). pseudo_inverse is checked

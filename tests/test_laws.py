@@ -2,7 +2,7 @@
 
 Expected velocities are -gain * pinv(L) @ e computed here with numpy.linalg.pinv
 (masked columns removed before the pseudo-inverse), and for the Fourier law the
-real-form least squares of DESIGN.md: J_F = FFT of the columns of L_x + i L_y,
+real-form least squares of docs/conventions.md: J_F = FFT of the columns of L_x + i L_y,
 rows Re/Im interleaved per selected frequency (order 0, 1, -1, 2, -2, ...),
 v = -gain * pinv(J_F) @ (W e_F).
 """

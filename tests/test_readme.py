@@ -5,6 +5,7 @@ import io
 import re
 from pathlib import Path
 
+import fsvs
 import numpy as np
 
 README = Path(__file__).resolve().parents[1] / "README.md"
@@ -29,6 +30,12 @@ def test_readme_example_runs_and_matches_its_comments() -> None:
     np.testing.assert_allclose(angles, [-8.0, 5.0, -20.0], atol=0.01)
     v = namespace["v"]
     assert v.shape == (6,) and np.all(np.isfinite(v))
+    shift, rms = lines[3].split()
+    assert shift == "17" and float(rms) < 1e-12
+    # the pose the comment promises: dMo @ inv(cMo), composed here with numpy
+    dMo = fsvs.pose_to_matrix([0, 0, 1.0, 0, 0, 0])
+    cMo = fsvs.pose_to_matrix([0.03, -0.02, 1.1, 8, -5, 20])
+    np.testing.assert_allclose(namespace["cdMc"], dMo @ np.linalg.inv(cMo), atol=1e-9)
 
 
 def test_readme_commands_are_marked_for_ci() -> None:

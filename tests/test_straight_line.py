@@ -4,7 +4,7 @@ The expected values are computed here with numpy, independently of the core:
 Rodrigues rotations, the exact infinite-homography warp, its first- and
 second-order Taylor expansions, pinhole projections of a planar target, and a
 free-flying simulation loop (the SE(3) exponential by a power series from
-conftest).  Conventions (DESIGN.md): camera frame x right, y down, z forward;
+conftest).  Conventions (docs/conventions.md): camera frame x right, y down, z forward;
 ``estimate_rotation(current, desired)`` returns ``R = dRc`` with
 ``x_d = pi(R [x_c; 1])`` for a pure rotation; velocity screws of the camera in the
 camera frame; the camera centre in the desired camera frame is the translation of
@@ -85,7 +85,7 @@ def taylor_reference(points: np.ndarray, theta_u: np.ndarray, order: int) -> np.
 
 
 def first_order_formula(points: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """DESIGN.md / docs/conventions.md: dx = -wx xy + wy (1 + x^2) - wz y, etc."""
+    """docs/conventions.md: dx = -wx xy + wy (1 + x^2) - wz y, etc."""
     x, y = points[:, 0], points[:, 1]
     dx = -w[0] * x * y + w[1] * (1.0 + x * x) - w[2] * y
     dy = -w[0] * (1.0 + y * y) + w[1] * x * y + w[2] * x

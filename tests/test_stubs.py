@@ -79,7 +79,7 @@ _PTS = np.column_stack([0.1 * np.cos(_T), 0.07 * np.sin(_T) + 0.01 * np.cos(3 * 
 _POSE = np.eye(4)
 _POSE[2, 3] = 1.0
 
-# (callable, keyword arguments as documented in _fsvs.pyi and DESIGN.md)
+# (callable, keyword arguments as documented in _fsvs.pyi and docs/conventions.md)
 KEYWORD_CALLS = [
     (fsvs.estimate_shift, {"current": _PTS, "desired": _PTS, "method": "phase"}),
     (fsvs.shift_scores, {"current": _PTS, "desired": _PTS, "method": "affine"}),

@@ -220,7 +220,7 @@ def _finite_or_none(value: Optional[float]) -> Optional[float]:
 
 @dataclass
 class SimulationResult:
-    """The outcome of :func:`simulate`: the DESIGN.md metrics plus the trajectory arrays.
+    """The outcome of :func:`simulate`: the documented metrics plus the trajectory arrays.
 
     Arrays have one row per sample ``k = 0..T-1`` (``T = iterations + 1``):
     ``time`` (s), ``poses`` (``cMo``, T x 4 x 4), ``camera_positions`` (camera
@@ -280,7 +280,7 @@ class SimulationResult:
         return self.status == "converged"
 
     def to_dict(self) -> dict[str, Any]:
-        """The result JSON of DESIGN.md (non-finite numbers become ``None``)."""
+        """The result JSON of docs/scenarios.md (non-finite numbers become ``None``)."""
         data: dict[str, Any] = {
             "name": self.name,
             "method": self.method,

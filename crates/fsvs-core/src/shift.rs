@@ -54,6 +54,10 @@ pub const CANDIDATE_FACTOR: f64 = 4.0;
 /// [`ShiftEstimator::projective_candidates`]).
 pub const WIDE_CANDIDATE_FACTOR: f64 = 1e4;
 
+/// Points on which the ranking residual is summed at most (every k-th point of a
+/// longer contour): the projective ranking then costs O(1) in N.
+const RANKING_POINTS: usize = 512;
+
 /// Most affine candidates re-ranked by the projective residual.
 pub const MAX_RERANK: usize = 8;
 
@@ -647,7 +651,7 @@ impl ShiftEstimator {
         }
         let mut first = [0.0f64; MAX_RERANK];
         for (u, &s) in first.iter_mut().zip(&optima[..count]) {
-            *u = self.projective_residual(s);
+            *u = self.ranking_residual(s);
         }
         let best = first[..count].iter().fold(f64::INFINITY, |b, &u| b.min(u));
         let keep = best * CANDIDATE_FACTOR + TIE_FLOOR;
@@ -673,8 +677,7 @@ impl ShiftEstimator {
         let n = self.n;
         let mut s = s;
         for _ in 0..MAX_DESCENT {
-            let [lo, mid, hi] = self.projective_sums3(s);
-            let u = [lo, mid, hi].map(|sums| self.solve_projective(&sums, s).0);
+            let u = self.ranking_residuals3(s);
             if u[1] <= u[0] && u[1] <= u[2] {
                 return (s, u[1]);
             }
@@ -684,7 +687,62 @@ impl ShiftEstimator {
                 (s + 1) % n
             };
         }
-        (s, self.projective_residual(s))
+        (s, self.ranking_residual(s))
+    }
+
+    /// Every how many points the ranking residuals are summed: 1 up to
+    /// [`RANKING_POINTS`] points, so that the ranking costs O(1) beyond that.
+    fn ranking_stride(&self) -> usize {
+        self.n.div_ceil(RANKING_POINTS)
+    }
+
+    /// The projective residual used to rank candidates: [`Self::projective_residual`]
+    /// up to [`RANKING_POINTS`] points, beyond that the same fit on every
+    /// `ranking_stride()`-th point (the same points for every shift).
+    fn ranking_residual(&self, s: usize) -> f64 {
+        if self.ranking_stride() == 1 {
+            return self.projective_residual(s);
+        }
+        self.decimated_residuals::<1>([s])[0]
+    }
+
+    /// [`Self::ranking_residual`] of the shifts `s − 1`, `s`, `s + 1` in one pass.
+    fn ranking_residuals3(&self, s: usize) -> [f64; 3] {
+        let n = self.n;
+        if self.ranking_stride() == 1 {
+            let sums = self.projective_sums3(s);
+            return [0, 1, 2].map(|k| self.solve_projective(&sums[k], s).0);
+        }
+        self.decimated_residuals([(s + n - 1) % n, s, (s + 1) % n])
+    }
+
+    /// The projective fit of each shift on every `ranking_stride()`-th desired point
+    /// (the full 8×8 normal equations: the subsample is not centred).
+    fn decimated_residuals<const K: usize>(&self, shifts: [usize; K]) -> [f64; K] {
+        let n = self.n;
+        let stride = self.ranking_stride();
+        let mut sums = [[[0.0f64; 2]; 8]; K];
+        let mut lin = [[0.0f64; 3]; K]; // Σu, Σv, Σw
+        let mut dsum = [0.0f64; 6]; // Σx², Σxy, Σy², Σx, Σy, count
+        for m in (0..n).step_by(stride) {
+            let mono = &self.d_mono[m];
+            for (k, d) in dsum.iter_mut().zip(mono.iter().take(5)) {
+                *k += d;
+            }
+            dsum[5] += 1.0;
+            for ((acc, l), &s) in sums.iter_mut().zip(lin.iter_mut()).zip(&shifts) {
+                let c = &self.c2[m + s];
+                accumulate(acc, mono, c);
+                l[0] += c[0];
+                l[1] += c[1];
+                l[2] += c[0] * c[0] + c[1] * c[1];
+            }
+        }
+        let mut out = [1.0f64; K];
+        for ((o, acc), l) in out.iter_mut().zip(&sums).zip(&lin) {
+            *o = general_projective_residual(acc, l, &dsum);
+        }
+        out
     }
 
     /// The projective residual `u_p(s) ∈ [0, 1]`: the fraction of the current
@@ -851,6 +909,49 @@ fn accumulate(sums: &mut ProjectiveSums, mono: &[f64; 6], c: &Point2) {
     for j in 0..3 {
         sums[5 + j][0] += w * mono[2 * j];
         sums[5 + j][1] += w * mono[2 * j + 1];
+    }
+}
+
+/// The energy fraction left by the algebraic homography fit (`h₈ = 1`) from its
+/// sums over a set of points: `acc` (see [`ProjectiveSums`]), `lin = (Σu, Σv, Σw)`
+/// and the desired sums `dsum = (Σx², Σxy, Σy², Σx, Σy, count)`; 1 if singular.
+fn general_projective_residual(acc: &ProjectiveSums, lin: &[f64; 3], dsum: &[f64; 6]) -> f64 {
+    let su: [f64; 5] = std::array::from_fn(|k| acc[k][0]);
+    let sv: [f64; 5] = std::array::from_fn(|k| acc[k][1]);
+    let sw: [f64; 6] = std::array::from_fn(|k| acc[5 + k / 2][k % 2]);
+    let [xx, xy, yy, x, y, cnt] = *dsum;
+    let qq = [[xx, xy, x], [xy, yy, y], [x, y, cnt]];
+    let mut a = nalgebra::SMatrix::<f64, 8, 8>::zeros();
+    for i in 0..3 {
+        for k in 0..3 {
+            a[(i, k)] = qq[i][k];
+            a[(3 + i, 3 + k)] = qq[i][k];
+        }
+    }
+    for (b, sc) in [(0usize, &su), (3, &sv)] {
+        // −Σ c·q·(x, y)ᵀ with q = (x, y, 1)
+        let block = [[sc[0], sc[1]], [sc[1], sc[2]], [sc[3], sc[4]]];
+        for (r, row) in block.iter().enumerate() {
+            for (col, &v) in row.iter().enumerate() {
+                a[(b + r, 6 + col)] = -v;
+                a[(6 + col, b + r)] = -v;
+            }
+        }
+    }
+    a[(6, 6)] = sw[0];
+    a[(6, 7)] = sw[1];
+    a[(7, 6)] = sw[1];
+    a[(7, 7)] = sw[2];
+    let g = nalgebra::SVector::<f64, 8>::from([
+        su[3], su[4], lin[0], sv[3], sv[4], lin[1], -sw[3], -sw[4],
+    ]);
+    let energy = lin[2] - (lin[0] * lin[0] + lin[1] * lin[1]) / cnt.max(1.0);
+    match a.cholesky() {
+        Some(ch) if energy > 0.0 => {
+            let left = lin[2] - g.dot(&ch.solve(&g));
+            (left / energy).clamp(0.0, 1.0)
+        }
+        _ => 1.0,
     }
 }
 
@@ -1154,6 +1255,24 @@ mod tests {
                 .map_err(|_| ShiftError::BadTolerance(0.0))?;
             let resid = (&a * &h - &b).norm_squared();
             assert!((u - resid).abs() < 1e-12, "s = {s}: {u} vs {resid}");
+            // the general (uncentred, full 8×8) form used on subsamples agrees
+            let (mut acc, mut lin, mut dsum) = ([[0.0f64; 2]; 8], [0.0f64; 3], [0.0f64; 6]);
+            for m in 0..n {
+                let c = est.c2[(m + s) % n];
+                accumulate(&mut acc, &est.d_mono[m], &c);
+                lin[0] += c[0];
+                lin[1] += c[1];
+                lin[2] += c[0] * c[0] + c[1] * c[1];
+                for (k, d) in dsum.iter_mut().zip(est.d_mono[m].iter().take(5)) {
+                    *k += d;
+                }
+                dsum[5] += 1.0;
+            }
+            let general = general_projective_residual(&acc, &lin, &dsum);
+            assert!(
+                (general - resid).abs() < 1e-10,
+                "s = {s}: {general} vs {resid}"
+            );
         }
         // without the ripple the fit is exact and the homography maps desired onto current
         let exact: Vec<Point2> = d
