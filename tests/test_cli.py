@@ -205,3 +205,10 @@ def test_reproduce(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
         assert json.loads((out / extra / "result.json").read_text())["method"] == "ibvs"
     for figure in ("compare-fig2-fig3.png", "compare-fig4.png", "compare-fig5.png"):
         assert (out / figure).exists() and figure in report
+
+
+def test_version_prints_the_package_version(capsys: pytest.CaptureFixture[str]) -> None:
+    import fsvs
+
+    assert cli.main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"fsvs {fsvs.__version__}"

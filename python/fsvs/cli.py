@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 from typing import Optional, Sequence, TextIO
 
+from ._fsvs import __version__
 from .scenario import (
     Scenario,
     ScenarioError,
@@ -374,6 +375,7 @@ def _parser() -> argparse.ArgumentParser:
         prog="fsvs",
         description="Frequency-domain visual servoing on planar contours: simulated runs.",
     )
+    parser.add_argument("--version", action="version", version=f"fsvs {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     commands.required = True
 
