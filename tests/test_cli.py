@@ -212,3 +212,63 @@ def test_version_prints_the_package_version(capsys: pytest.CaptureFixture[str]) 
 
     assert cli.main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"fsvs {fsvs.__version__}"
+
+
+def test_run_takes_a_builtin_scenario_name(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    name = builtin_scenarios()[0]
+    code = cli.main(["run", name, "--out", str(tmp_path / "o"), "--no-plots", "--quiet"])
+    assert code in (0, 1)
+    result = json.loads((tmp_path / "o" / "result.json").read_text())
+    assert result["name"] == name
+
+
+@pytest.mark.parametrize("name", ["../../x", "/abs/dir", "a/b", "..", "a\\\\b", "nul\\u0000byte"])
+def test_scenario_name_cannot_leave_the_output_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], name: str
+) -> None:
+    f = write(
+        tmp_path, SCENARIO.replace('name = "cli-small"', f"name = {json.dumps(name)}"), "s.toml"
+    )
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        assert cli.main(["run", str(f), "--no-plots", "--quiet"]) == 2
+    finally:
+        os.chdir(cwd)
+    err = capsys.readouterr().err
+    assert "name" in err and "plain name" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
+
+
+def test_results_follow_the_umask(tmp_path: Path) -> None:
+    old = os.umask(0o027)
+    try:
+        path = write(tmp_path, SCENARIO)
+        assert cli.main(["run", str(path), "--out", str(tmp_path / "o"), "--no-plots"]) == 0
+    finally:
+        os.umask(old)
+    for f in ("result.json", "trajectory.npz"):
+        assert (tmp_path / "o" / f).stat().st_mode & 0o777 == 0o640, f
+
+
+def test_list_into_a_closed_pipe_is_quiet() -> None:
+    """`fsvs list | head -1`: the reader has gone before the listing is written (here
+    deterministically: the pipe's read end is closed before the command starts)."""
+    entry = "import sys; from fsvs.cli import main; sys.exit(main())"
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-c", entry, "list"],
+            stdout=write_end,
+            stderr=subprocess.PIPE,
+            text=True,
+            check=False,
+        )
+    finally:
+        os.close(write_end)
+    assert proc.returncode == 0, proc.stderr
+    assert "Broken pipe" not in proc.stderr and "Traceback" not in proc.stderr
+    assert "Exception ignored" not in proc.stderr

@@ -9,6 +9,7 @@ runs' outcomes (see ``docs/campaign.md``).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -113,7 +114,11 @@ def _run_one(
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.file)
+    # a file if one is there, else a built-in scenario of that name (as `fsvs campaign`)
+    source = Path(args.file)
+    if not source.exists() and args.file in builtin_scenarios():
+        source = builtin_scenario_path(args.file)
+    scenario = load_scenario(source)
     out = Path(args.out) if args.out else Path("out") / scenario.name
     result, written = _run_one(scenario, out, plots=not args.no_plots, quiet=args.quiet)
     if not args.quiet:
@@ -379,8 +384,10 @@ def _parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     commands.required = True
 
-    run = commands.add_parser("run", help="run a scenario file")
-    run.add_argument("file", metavar="FILE", help="scenario TOML file")
+    run = commands.add_parser("run", help="run a scenario file or a built-in scenario")
+    run.add_argument(
+        "file", metavar="FILE", help="scenario TOML file, or a built-in name (fsvs list)"
+    )
     run.add_argument("--out", metavar="DIR", help="output folder (default: out/<scenario name>)")
     run.add_argument("--no-plots", action="store_true", help="do not write the PNG figures")
     run.add_argument("--quiet", action="store_true", help="print nothing on success")
@@ -458,6 +465,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return int(stop.code) if isinstance(stop.code, int) else 2
     try:
         code: int = args.handler(args)
+        sys.stdout.flush()  # a closed pipe shows up here, not at the interpreter's exit
+    except BrokenPipeError:
+        # the reader went away (`fsvs list | head -1`): not an error of ours; point
+        # stdout at /dev/null so that the interpreter's final flush stays quiet
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
     except ScenarioError as err:
         return _error(str(err))
     except OSError as err:

@@ -704,6 +704,14 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     name = top.raw("name", default_name)
     if not isinstance(name, str) or not name.strip():
         raise top.error("name", f"expected a non-empty string, got {_type_name(name)}")
+    # The name becomes a folder of the output (out/<name>, a campaign's runs): it
+    # must be one plain path component, so that no run writes outside its folder.
+    if any(c in name for c in "/\\\0") or name.strip() in (".", "..") or len(name) > 200:
+        raise top.error(
+            "name",
+            f"expected a plain name (no '/', '\\', NUL, not '.' or '..', at most 200 "
+            f"characters: it names the output folder), got {name!r}",
+        )
     method = top.choice("method", METHODS)
     for key, owner in _METHOD_ONLY.items():
         if top.has(key) and method != owner:
