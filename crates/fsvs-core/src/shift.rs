@@ -1123,19 +1123,18 @@ mod tests {
         }
     }
 
+    /// A fixed asymmetric blob of the brute-force tests.
+    const BRUTE_FORCE_BLOB: [(f64, f64); 5] = [
+        (0.1, 0.05),
+        (-0.08, 0.02),
+        (0.03, 0.0),
+        (0.0, 0.04),
+        (0.02, -0.01),
+    ];
+
     #[test]
     fn brute_force_affine_residual() -> Result<(), ShiftError> {
-        let d = blob(
-            &[
-                (0.1, 0.05),
-                (-0.08, 0.02),
-                (0.03, 0.0),
-                (0.0, 0.04),
-                (0.02, -0.01),
-            ],
-            64,
-            0.0,
-        );
+        let d = blob(&BRUTE_FORCE_BLOB, 64, 0.0);
         let cur: Vec<Point2> = roll(&map_affine(&d, [[1.1, 0.3], [-0.2, 0.8]], [0.5, 0.1]), 9)
             .iter()
             .enumerate()
@@ -1206,17 +1205,7 @@ mod tests {
     /// perspective view onto the current contour.
     #[test]
     fn projective_fit_equals_full_least_squares() -> Result<(), ShiftError> {
-        let d = blob(
-            &[
-                (0.1, 0.05),
-                (-0.08, 0.02),
-                (0.03, 0.0),
-                (0.0, 0.04),
-                (0.02, -0.01),
-            ],
-            48,
-            0.0,
-        );
+        let d = blob(&BRUTE_FORCE_BLOB, 48, 0.0);
         // a homography of the desired contour, plus a small non-projective ripple
         let hm = nalgebra::Matrix3::new(0.9, -0.3, 0.2, 0.25, 1.1, -0.1, 0.15, -0.2, 1.0);
         let mapped: Vec<Point2> = d
