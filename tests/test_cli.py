@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fsvs import cli
-from fsvs.scenario import builtin_scenario_path, builtin_scenarios
+from fsvs.scenario import builtin_scenario_path, builtin_scenarios, load_scenario
 
 SCENARIO = """
 name = "cli-small"
@@ -194,13 +194,17 @@ def test_reproduce(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "repro"
     code = cli.main(["reproduce", "--out", str(out), "--quiet"])
     report = (out / "REPORT.md").read_text()
-    statuses = []
+    required = []  # the paper's methods without pixel noise must converge (IBVS
+    # baselines and noisy runs are reported, not required: see _cmd_reproduce)
     for name in builtin_scenarios():
         assert (out / name / "summary.png").exists()
         data = json.loads((out / name / "result.json").read_text())
-        statuses.append(data["status"])
+        scenario = load_scenario(builtin_scenario_path(name))
+        if scenario.method != "ibvs" and scenario.pixel_sigma == 0.0:
+            required.append(data["status"])
         assert f"| [{name}]({name}/summary.png) | {data['method']} | {data['status']} |" in report
-    assert code == (0 if all(s == "converged" for s in statuses) else 1)
+    assert required and all(s == "converged" for s in required), required
+    assert code == 0
     for extra in ("paper-fig4-path-following--ibvs", "paper-fig5-correspondence-free--ibvs"):
         assert json.loads((out / extra / "result.json").read_text())["method"] == "ibvs"
     for figure in ("compare-fig2-fig3.png", "compare-fig4.png", "compare-fig5.png"):
