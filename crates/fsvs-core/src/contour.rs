@@ -313,6 +313,16 @@ pub fn resample(points: &[Point2], n: usize) -> Result<Vec<Point2>, ContourError
 
 /// [`resample`] into a caller-provided buffer (its length is the count `n`).
 pub fn resample_into(points: &[Point2], out: &mut [Point2]) -> Result<(), ContourError> {
+    resample_segments_into(points, out, None)
+}
+
+/// [`resample_into`], also writing for every output point the index `i` of the
+/// segment `points[i] → points[i + 1]` it lies on (`segments.len() == out.len()`).
+pub(crate) fn resample_segments_into(
+    points: &[Point2],
+    out: &mut [Point2],
+    mut segments: Option<&mut [usize]>,
+) -> Result<(), ContourError> {
     check_points(points, "points")?;
     let n = out.len();
     if n < MIN_POINTS {
@@ -355,6 +365,11 @@ pub fn resample_into(points: &[Point2], out: &mut [Point2]) -> Result<(), Contou
             0.0
         };
         *o = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+        if let Some(s) = segments.as_deref_mut() {
+            if let Some(slot) = s.get_mut(j) {
+                *slot = i;
+            }
+        }
     }
     Ok(())
 }

@@ -41,7 +41,9 @@
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector3};
 use thiserror::Error;
 
-use crate::contour::{reverse_keep_first, validate, ContourError, MAX_POINTS};
+use crate::contour::{
+    resample_segments_into, reverse_keep_first, validate, ContourError, MAX_POINTS,
+};
 use crate::geometry::{check_plane, compose, decompose_homography, inverse_rigid, GeometryError};
 use crate::shift::{
     ShiftError, ShiftEstimator, ShiftMethod, CANDIDATE_FACTOR, DEFAULT_TIE_TOLERANCE, MAX_RERANK,
@@ -462,7 +464,7 @@ impl ContourRegistration {
                 *s = i;
             }
         } else {
-            self.resample_current();
+            resample_segments_into(&self.cur, &mut self.work, Some(&mut self.seg_of_work))?;
         }
         // Candidates: the affine optima re-ranked by the projective residual, lowest
         // first; those within CANDIDATE_FACTOR of the best are refined.
@@ -606,40 +608,6 @@ impl ContourRegistration {
             rotation,
             reversed,
         })
-    }
-
-    /// Resamples `cur` by arc length into `work` (N points, the first at `cur[0]`)
-    /// and records the segment of `cur` each sample lies on.
-    fn resample_current(&mut self) {
-        let n = self.n;
-        let m = self.cur.len();
-        let seg = |p: &[Point2], i: usize| -> f64 {
-            let a = p[i];
-            let b = p[(i + 1) % m];
-            (b[0] - a[0]).hypot(b[1] - a[1])
-        };
-        let perimeter: f64 = (0..m).map(|i| seg(&self.cur, i)).sum();
-        let step = perimeter / n as f64;
-        let mut i = 0usize;
-        let mut start = 0.0;
-        let mut len = seg(&self.cur, 0);
-        for j in 0..n {
-            let target = j as f64 * step;
-            while i + 1 < m && start + len < target {
-                start += len;
-                i += 1;
-                len = seg(&self.cur, i);
-            }
-            let a = self.cur[i];
-            let b = self.cur[(i + 1) % m];
-            let t = if len > 0.0 {
-                ((target - start) / len).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            self.work[j] = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
-            self.seg_of_work[j] = i;
-        }
     }
 
     /// The homography of the cyclic correspondence `desired[m] ↔ work[(m + s) mod N]`
