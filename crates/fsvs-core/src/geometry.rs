@@ -349,13 +349,22 @@ pub fn warp_rotation_into(
     Ok(())
 }
 
-fn normalization(points: &[Point2]) -> Matrix3<f64> {
+/// Hartley's normalization of a point set: the centroid to the origin, the mean
+/// distance to it √2. `T = [[s, 0, −s·m_x], [0, s, −s·m_y], [0, 0, 1]]`.
+pub(crate) fn normalization(points: &[Point2]) -> Matrix3<f64> {
     let m = crate::contour::mean(points);
-    let mean_dist = points
-        .iter()
-        .map(|p| (p[0] - m[0]).hypot(p[1] - m[1]))
-        .sum::<f64>()
-        / points.len().max(1) as f64;
+    let dist = |f: fn(f64, f64) -> f64| {
+        points
+            .iter()
+            .map(|p| f(p[0] - m[0], p[1] - m[1]))
+            .sum::<f64>()
+            / points.len().max(1) as f64
+    };
+    // `hypot` (costly) only where the squares overflow (coordinates beyond ~1e150)
+    let mut mean_dist = dist(|x, y| (x * x + y * y).sqrt());
+    if !mean_dist.is_finite() {
+        mean_dist = dist(f64::hypot);
+    }
     let s = if mean_dist > 0.0 {
         std::f64::consts::SQRT_2 / mean_dist
     } else {

@@ -44,10 +44,12 @@ use thiserror::Error;
 use crate::contour::{
     resample_segments_into, reverse_keep_first, validate, ContourError, MAX_POINTS,
 };
-use crate::geometry::{check_plane, compose, decompose_homography, inverse_rigid, GeometryError};
+use crate::geometry::{
+    check_plane, compose, decompose_homography, inverse_rigid, normalization, GeometryError,
+};
 use crate::shift::{
-    ShiftError, ShiftEstimator, ShiftMethod, CANDIDATE_FACTOR, DEFAULT_TIE_TOLERANCE, MAX_RERANK,
-    TIE_FLOOR, WIDE_CANDIDATE_FACTOR,
+    smallest_rotation, ShiftError, ShiftEstimator, ShiftMethod, CANDIDATE_FACTOR,
+    DEFAULT_TIE_TOLERANCE, MAX_RERANK, TIE_FLOOR, WIDE_CANDIDATE_FACTOR,
 };
 use crate::Point2;
 
@@ -305,29 +307,6 @@ fn nearest_segment(segs: &[Segment], p: Point2, start: usize, window: usize) -> 
     (best, bd)
 }
 
-/// Hartley normalization: centroid to the origin, mean distance √2.
-fn hartley(points: &[Point2]) -> Matrix3<f64> {
-    let m = crate::contour::mean(points);
-    let dist = |f: fn(f64, f64) -> f64| {
-        points
-            .iter()
-            .map(|p| f(p[0] - m[0], p[1] - m[1]))
-            .sum::<f64>()
-            / points.len().max(1) as f64
-    };
-    // `hypot` only where the squares overflow (coordinates beyond ~1e150)
-    let mut mean_dist = dist(|x, y| (x * x + y * y).sqrt());
-    if !mean_dist.is_finite() {
-        mean_dist = dist(f64::hypot);
-    }
-    let s = if mean_dist > 0.0 && mean_dist.is_finite() {
-        std::f64::consts::SQRT_2 / mean_dist
-    } else {
-        1.0
-    };
-    Matrix3::new(s, 0.0, -s * m[0], 0.0, s, -s * m[1], 0.0, 0.0, 1.0)
-}
-
 fn apply(t: &Matrix3<f64>, p: Point2) -> Point2 {
     [
         t[(0, 0)] * p[0] + t[(0, 1)] * p[1] + t[(0, 2)],
@@ -400,7 +379,7 @@ impl ContourRegistration {
         options.check()?;
         let area = validate(desired, "desired")?;
         let n = desired.len();
-        let td = hartley(desired);
+        let td = normalization(desired);
         let dn: Vec<Point2> = desired.iter().map(|&p| apply(&td, p)).collect();
         let dmono = dn
             .iter()
@@ -484,7 +463,7 @@ impl ContourRegistration {
             .count()
             .max(1);
         // Current polyline in its own Hartley frame.
-        let tc = hartley(&self.cur);
+        let tc = normalization(&self.cur);
         self.segs.clear();
         for i in 0..nc {
             let a = apply(&tc, self.cur[i]);
@@ -544,18 +523,11 @@ impl ContourRegistration {
         }
         // Tie rule on the final mean squared residual; the smallest rotation wins.
         let limit = best_cost * (1.0 + self.options.tie_tolerance) + 1e-20;
-        let mut ties = 0;
-        let mut chosen: Option<(Refined, f64, usize)> = None;
-        for &(r, rot, s) in results.iter().flatten() {
-            if r.cost > limit {
-                continue;
-            }
-            ties += 1;
-            chosen = match chosen {
-                Some(c) if !(rot.abs() < c.1.abs() - 1e-9) => Some(c),
-                _ => Some((r, rot, s)),
-            };
-        }
+        let tied = results
+            .iter()
+            .flatten()
+            .map(|&(r, rot, s)| ((r, rot, s), r.cost));
+        let (chosen, ties) = smallest_rotation(tied, limit, |c| c.1);
         let (r, rotation, s) = chosen.ok_or(RegistrationError::NoHomography)?;
         let cost = if r.cost == best_cost {
             self.nearest.copy_from_slice(&self.best_nearest);

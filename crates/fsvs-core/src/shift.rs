@@ -194,13 +194,14 @@ impl ShiftEstimator {
         let m = crate::contour::mean(desired);
         // Centred and scaled to unit energy (every score is scale-invariant): the
         // correlations and `det G` stay representable for contours at 1e±100.
-        let scale = unit_energy_scale(desired.iter().map(|p| [p[0] - m[0], p[1] - m[1]])).ok_or(
-            ShiftError::Contour(ContourError::Degenerate {
-                name: "desired",
-                area: crate::contour::signed_area(desired),
-                extent: 0.0,
-            }),
-        )?;
+        let scale = unit_energy_scale(desired.iter().map(|p| [p[0] - m[0], p[1] - m[1]]))
+            .ok_or_else(|| {
+                ShiftError::Contour(ContourError::Degenerate {
+                    name: "desired",
+                    area: crate::contour::signed_area(desired),
+                    extent: 0.0,
+                })
+            })?;
         let centred: Vec<Point2> = desired
             .iter()
             .map(|p| [(p[0] - m[0]) * scale, (p[1] - m[1]) * scale])
@@ -332,13 +333,13 @@ impl ShiftEstimator {
         let scale = if c_energy > 1e-290 && c_energy < 1e290 {
             1.0 / c_energy.sqrt()
         } else {
-            unit_energy_scale(self.buf_c.iter().map(|z| [z.re, z.im])).ok_or(
+            unit_energy_scale(self.buf_c.iter().map(|z| [z.re, z.im])).ok_or_else(|| {
                 ShiftError::Contour(ContourError::Degenerate {
                     name: "current",
                     area: crate::contour::signed_area(current),
                     extent: c_energy.sqrt(),
-                }),
-            )?
+                })
+            })?
         };
         let (first, second) = self.c2.split_at_mut(n);
         for ((b, p), p2) in self.buf_c.iter_mut().zip(first).zip(second) {
@@ -549,29 +550,14 @@ impl ShiftEstimator {
         let q = &self.quality;
         let best = q.iter().copied().fold(f64::MIN, f64::max);
         let limit = self.residual(best) * (1.0 + self.tie_tolerance) + TIE_FLOOR;
-        // `atan2` is evaluated only for the tied candidates.
-        let mut chosen: Option<(usize, f64)> = None;
-        let mut ties = 0;
-        for s in 0..n {
-            if !(self.residual(q[s]) <= limit) || !self.is_local_max(s) {
-                continue;
-            }
-            ties += 1;
-            let rs = self.rot_vec[s].arg().abs();
-            chosen = match chosen {
-                None => Some((s, rs)),
-                Some((c, rc)) => {
-                    if rs < rc - 1e-9 || ((rs - rc).abs() <= 1e-9 && q[s] > q[c]) {
-                        Some((s, rs))
-                    } else {
-                        Some((c, rc))
-                    }
-                }
-            };
-        }
+        let tied = (0..n).filter(|&s| self.residual(q[s]) <= limit && self.is_local_max(s));
+        let (chosen, ties) =
+            smallest_rotation(tied.map(|s| (s, self.residual(q[s]))), limit, |&s| {
+                self.rot_vec[s].arg()
+            });
         // A global maximum is always a local maximum, so `chosen` is set; fall back
         // to the arg-max anyway rather than panic.
-        (chosen.map_or_else(|| argmax(q), |(c, _)| c), ties.max(1))
+        (chosen.unwrap_or_else(|| argmax(q)), ties.max(1))
     }
 
     /// The affine method's selection. Under perspective the affine residual is
@@ -589,23 +575,10 @@ impl ShiftEstimator {
             return (argmax(&self.quality), 1);
         }
         let band = finals[0].1 * (1.0 + self.tie_tolerance) + TIE_FLOOR;
-        let mut chosen: Option<(usize, f64, f64)> = None;
-        let mut ties = 0;
-        for &(s, u) in &finals[..count] {
-            if !(u <= band) {
-                continue;
-            }
-            ties += 1;
-            let rs = self.rot_vec[s].arg().abs();
-            let better = match chosen {
-                None => true,
-                Some((_, rc, uc)) => rs < rc - 1e-9 || ((rs - rc).abs() <= 1e-9 && u < uc),
-            };
-            if better {
-                chosen = Some((s, rs, u));
-            }
-        }
-        (chosen.map_or(finals[0].0, |(s, _, _)| s), ties.max(1))
+        let (chosen, ties) = smallest_rotation(finals[..count].iter().copied(), band, |&s| {
+            self.rot_vec[s].arg()
+        });
+        (chosen.unwrap_or(finals[0].0), ties.max(1))
     }
 
     /// The affine method's candidates of the last call, re-ranked by the projective
@@ -710,8 +683,10 @@ impl ShiftEstimator {
     fn ranking_residuals3(&self, s: usize) -> [f64; 3] {
         let n = self.n;
         if self.ranking_stride() == 1 {
-            let sums = self.projective_sums3(s);
-            return [0, 1, 2].map(|k| self.solve_projective(&sums[k], s).0);
+            let shifts = [(s + n - 1) % n, s, (s + 1) % n];
+            let sums = self.projective_sums(shifts);
+            // each shift's fit is bounded by its own affine residual
+            return [0, 1, 2].map(|k| self.solve_projective(&sums[k], shifts[k]).0);
         }
         self.decimated_residuals([(s + n - 1) % n, s, (s + 1) % n])
     }
@@ -749,7 +724,8 @@ impl ShiftEstimator {
     /// contour's energy left by the best homography of the correspondence
     /// `desired[m] ↔ current[m + s]` (algebraic DLT error with `h₃₃ = 1`, on the
     /// centred unit-energy contours). With `w = u² + v²` it takes 15 sums over the
-    /// points and an 8×8 Cholesky solve. The affine fit is its special case
+    /// points and a 2×2 solve (the 8×8 normal equations eliminated blockwise). The
+    /// affine fit is its special case
     /// `h₆ = h₇ = 0`, so `u_p ≤ 1 − q_affine`.
     fn projective_residual(&self, s: usize) -> f64 {
         self.projective_fit(s).0
@@ -759,29 +735,20 @@ impl ShiftEstimator {
     /// `h = (h₀ … h₇)` (`h₈ = 1`) that map the centred unit-energy desired points
     /// onto the current ones (`None` if the system is singular).
     fn projective_fit(&self, s: usize) -> (f64, Option<[f64; 8]>) {
-        let n = self.n;
-        let mut sums = [[0.0f64; 2]; 8];
-        for (mono, c) in self.d_mono.iter().zip(&self.c2[s..s + n]) {
-            accumulate(&mut sums, mono, c);
-        }
+        let [sums] = self.projective_sums([s]);
         self.solve_projective(&sums, s)
     }
 
-    /// The sums of [`Self::projective_fit`] for the shifts `s − 1`, `s`, `s + 1`
-    /// in one pass.
-    fn projective_sums3(&self, s: usize) -> [ProjectiveSums; 3] {
+    /// The sums of [`Self::projective_fit`] for each of `shifts`, in one pass over
+    /// the points.
+    fn projective_sums<const K: usize>(&self, shifts: [usize; K]) -> [ProjectiveSums; K] {
         let n = self.n;
-        let (lo, hi) = ((s + n - 1) % n, (s + 1) % n);
-        let mut out = [[[0.0f64; 2]; 8]; 3];
-        let [a, b, c] = &mut out;
-        let pts = self.c2[lo..lo + n]
-            .iter()
-            .zip(&self.c2[s..s + n])
-            .zip(&self.c2[hi..hi + n]);
-        for (mono, ((cl, cm), ch)) in self.d_mono.iter().zip(pts) {
-            accumulate(a, mono, cl);
-            accumulate(b, mono, cm);
-            accumulate(c, mono, ch);
+        let currents: [&[Point2]; K] = shifts.map(|s| &self.c2[s..s + n]);
+        let mut out = [[[0.0f64; 2]; 8]; K];
+        for (m, mono) in self.d_mono.iter().enumerate() {
+            for (acc, c) in out.iter_mut().zip(&currents) {
+                accumulate(acc, mono, &c[m]);
+            }
         }
         out
     }
@@ -953,6 +920,35 @@ fn general_projective_residual(acc: &ProjectiveSums, lin: &[f64; 3], dsum: &[f64
         }
         _ => 1.0,
     }
+}
+
+/// The tie rule's choice among `(item, residual)` candidates: of those whose
+/// residual is at most `limit` (the tied ones), the one whose implied in-plane
+/// rotation (`rotation(item)`, radians, evaluated for tied candidates only) is
+/// smallest in magnitude; within 1e-9 rad, the lower residual. Returns it and how
+/// many tied. The shift search and the registration both decide with it.
+pub(crate) fn smallest_rotation<T: Copy>(
+    candidates: impl IntoIterator<Item = (T, f64)>,
+    limit: f64,
+    rotation: impl Fn(&T) -> f64,
+) -> (Option<T>, usize) {
+    let mut chosen: Option<(T, f64, f64)> = None;
+    let mut ties = 0;
+    for (item, u) in candidates {
+        if !(u <= limit) {
+            continue;
+        }
+        ties += 1;
+        let r = rotation(&item).abs();
+        let better = match chosen {
+            None => true,
+            Some((_, rc, uc)) => r < rc - 1e-9 || ((r - rc).abs() <= 1e-9 && u < uc),
+        };
+        if better {
+            chosen = Some((item, r, u));
+        }
+    }
+    (chosen.map(|(item, _, _)| item), ties)
 }
 
 /// Index of the largest value (0 for an empty slice).
