@@ -132,6 +132,14 @@ def se3_exp_series(twist: np.ndarray) -> np.ndarray:
     return expm_series(m)
 
 
+def rodrigues(axis, angle: float) -> np.ndarray:
+    """Rotation by ``angle`` (rad) about ``axis``: I + sin(a) K + (1 - cos(a)) K^2."""
+    u = np.asarray(axis, dtype=float)
+    u = u / np.linalg.norm(u)
+    k = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+
+
 def so3_exp_series(theta_u: np.ndarray) -> np.ndarray:
     return expm_series(skew(np.asarray(theta_u, dtype=float)))
 

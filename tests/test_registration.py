@@ -43,6 +43,7 @@ from typing import Any, Optional
 import fsvs
 import numpy as np
 import pytest
+from conftest import rigid_inverse, rodrigues
 from fsvs import imaging
 from fsvs.targets import TargetError, blob, blob_coefficients, flower, star
 
@@ -78,14 +79,6 @@ POSE_TOL_DEG = 0.1
 # numpy ground truth
 
 
-def rodrigues(axis: Any, angle: float) -> np.ndarray:
-    """Rotation by ``angle`` (rad) about ``axis``: I + sin(a) K + (1 - cos(a)) K^2."""
-    u = np.asarray(axis, dtype=float)
-    u = u / np.linalg.norm(u)
-    k = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
-
-
 def target_pose(
     tilt_deg: float, axis_deg: float, inplane_deg: float, translation: Any
 ) -> np.ndarray:
@@ -98,13 +91,6 @@ def target_pose(
     )
     m[:3, 3] = translation
     return m
-
-
-def rigid_inverse(m: np.ndarray) -> np.ndarray:
-    out = np.eye(4)
-    out[:3, :3] = m[:3, :3].T
-    out[:3, 3] = -m[:3, :3].T @ m[:3, 3]
-    return out
 
 
 def pinhole(cMo: np.ndarray, planar: np.ndarray) -> np.ndarray:

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import fsvs
 import numpy as np
 import pytest
-from conftest import blob, circular_distance, so3_exp_series
+from conftest import blob, circular_distance, rodrigues, so3_exp_series
 from fsvs.scenario import builtin_scenario_path, read_scenario_dict, scenario_from_dict
 from fsvs.targets import TargetError
 
@@ -51,14 +51,6 @@ METHODS = ("affine", "similarity", "phase")
 
 # --------------------------------------------------------------------------
 # numpy ground truth: rotations, poses, pinhole
-
-
-def rodrigues(axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rotation by ``angle`` (rad) about ``axis``: I + sin(a) K + (1 - cos(a)) K^2."""
-    u = np.asarray(axis, dtype=float)
-    u = u / np.linalg.norm(u)
-    k = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
 
 
 def object_rotation(tilt: float, tilt_axis: float, inplane: float) -> np.ndarray:
