@@ -743,6 +743,76 @@ BAD_INPUTS += [
     (F.target_plane, (np.eye(4),), GeometryError, "cMo"),  # camera in the target plane
 ]
 
+# --- images: extraction, rendering, distortion (every row an ImageError subclass)
+IMG = np.full((40, 40), 200, np.uint8)
+IMG[10:30, 12:28] = 50
+TRI = np.array([[5.0, 5.0], [30.0, 8.0], [15.0, 25.0]])
+CAM = fsvs.CameraIntrinsics(600.0, 600.0, 320.0, 240.0)
+SQUARE = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])
+DRAWS3 = np.zeros((3, 3), np.float32)
+
+
+def render_polygons(polygons, width=40, height=30, **options):
+    return fsvs.render_polygons(polygons, width, height, **options)
+
+
+BAD_INPUTS += [
+    (F.contour_outline, (np.zeros((0, 0), np.uint8),), F.ImageError, "image"),
+    (F.contour_outline, (np.zeros((2, 40), np.uint8),), F.ImageError, "3x3"),
+    (F.contour_outline, (np.zeros((4, 4, 4), np.uint8),), F.ImageError, "image"),
+    (F.contour_outline, (np.zeros((40, 40), np.int64),), F.ImageError, "uint8"),
+    (F.contour_outline, (np.zeros((40, 40), np.float64),), F.ImageError, "float32"),
+    (F.contour_outline, ("abc",), F.ImageError, "image"),
+    (F.contour_outline, (None,), F.ImageError, "image"),
+    (F.contour_outline, (np.full((40, 40), np.nan, np.float32),), F.ImageError, "finite"),
+    (F.contour_outline, (np.full((40, 40), 9, np.uint8),), F.NoContourError, "contrast"),
+    (kw(F.contour_outline, min_area=1e6), (IMG,), F.NoContourError, "region"),
+    (kw(F.contour_outline, polarity="x"), (IMG,), F.ImageError, "polarity"),
+    (kw(F.contour_outline, method="x"), (IMG,), F.ImageError, "method"),
+    (kw(F.contour_outline, smooth_sigma=-1.0), (IMG,), F.ImageError, "smooth_sigma"),
+    (kw(F.contour_outline, smooth_sigma=np.inf), (IMG,), F.ImageError, "smooth_sigma"),
+    (kw(F.contour_outline, contour_sigma=np.nan), (IMG,), F.ImageError, "contour_sigma"),
+    (kw(F.contour_outline, spacing=0.0), (IMG,), F.ImageError, "spacing"),
+    (kw(F.contour_outline, spacing=np.nan), (IMG,), F.ImageError, "spacing"),
+    (kw(F.contour_outline, min_area=-1.0), (IMG,), F.ImageError, "min_area"),
+    (kw(F.contour_outline, min_contrast=np.nan), (IMG,), F.ImageError, "min_contrast"),
+    (kw(F.contour_outline, ambiguity=-0.5), (IMG,), F.ImageError, "ambiguity"),
+    (kw(F.contour_outline, level=np.nan), (IMG,), F.ImageError, "level"),
+    (kw(F.contour_outline, levels=(np.nan, 1.0)), (IMG,), F.ImageError, "levels"),
+    (render_polygons, (TRI[:2],), F.RenderError, "polygons"),
+    (render_polygons, ([TRI, TRI[:2]],), F.RenderError, "polygon 1"),
+    (render_polygons, (np.full((3, 2), np.nan),), F.RenderError, "not finite"),
+    (render_polygons, (TRI * 1e6,), F.RenderError, "pixels away"),
+    (render_polygons, ("abc",), F.RenderError, "polygons"),
+    (render_polygons, (None,), F.RenderError, "polygons"),
+    (render_polygons, (TRI, 0, 30), F.RenderError, "size"),
+    (render_polygons, (TRI, -1, 30), F.RenderError, "size"),
+    (render_polygons, (TRI, 2.5, 30), F.RenderError, "width"),
+    (render_polygons, (TRI, True, 30), F.RenderError, "width"),
+    (render_polygons, (TRI, 40, None), F.RenderError, "height"),
+    (render_polygons, (TRI, 1 << 20, 1 << 20), F.RenderError, "at most"),
+    (kw(render_polygons, blur_sigma=-1.0), (TRI,), F.RenderError, "blur_sigma"),
+    (kw(render_polygons, blur_sigma=1e9), (TRI,), F.RenderError, "blur_sigma"),
+    (kw(render_polygons, foreground=np.nan), (TRI,), F.RenderError, "foreground"),
+    (kw(render_polygons, background=np.inf), (TRI,), F.RenderError, "background"),
+    (kw(render_polygons, noise=-1.0), (TRI,), F.RenderError, "noise"),
+    (kw(render_polygons, noise=np.nan), (TRI,), F.RenderError, "noise"),
+    (kw(render_polygons, noise=1.0), (TRI,), F.RenderError, "draws"),
+    (kw(render_polygons, noise=1.0, draws=DRAWS3), (TRI,), F.RenderError, "draws"),
+    (F.distorted_pixels, (SQUARE, CAM, [0.1, 0.2, 0.3]), F.RenderError, "coefficients"),
+    (F.distorted_pixels, (SQUARE, CAM, [0.1] * 6), F.RenderError, "coefficients"),
+    (F.distorted_pixels, (SQUARE, CAM, [0.1, 0.2, np.nan, 0.0]), F.RenderError, "coefficients"),
+    (F.distorted_pixels, (SQUARE, CAM, "abc"), F.RenderError, "coefficients"),
+    (F.distorted_pixels, (SQUARE[:2], CAM, [0.0] * 4), F.RenderError, "points"),
+    (F.distorted_pixels, (np.full((4, 2), np.nan), CAM, [0.0] * 4), F.RenderError, "points"),
+    (F.distorted_pixels, ("abc", CAM, [0.0] * 4), F.RenderError, "points"),
+    (F.distorted_pixels, (SQUARE * 1e200, CAM, [0.0] * 4), F.RenderError, "points"),
+    (F.distorted_pixels, (SQUARE, CAM, [0.0] * 4, 0.0), F.RenderError, "max_step"),
+    (F.distorted_pixels, (SQUARE, CAM, [0.0] * 4, np.nan), F.RenderError, "max_step"),
+    (F.distorted_pixels, (SQUARE, CAM, [0.0] * 4, 1e-6), F.RenderError, "max_step"),
+    (F.distorted_pixels, (SQUARE * 1e4, CAM, [0.0] * 4, 0.01), F.RenderError, "vertices"),
+]
+
 # Constant and collinear current contours have no correspondence to find: the
 # shift search and the correspondence-free law reject them (they were accepted
 # before the fix of the shift search's degeneracy check).
@@ -943,6 +1013,9 @@ PUBLIC_CALLABLES = {
     "contour_pose",
     "decompose_homography",
     "target_plane",
+    "contour_outline",
+    "render_polygons",
+    "distorted_pixels",
 }
 
 

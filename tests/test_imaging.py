@@ -557,7 +557,19 @@ def test_track_command_writes_the_csv(tmp_path: Path, capsys: Any) -> None:
     vz = [float(r["vz"]) for r in rows[:5]]
     assert vz[0] > 0.0 and abs(vz[-1]) < 1e-3  # the camera is behind the goal, then at it
     assert float(rows[0]["time_s"]) == 0.0 and float(rows[1]["time_s"]) == pytest.approx(0.1)
-    assert "6 frames, 5 with a velocity" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "6 frames, 5 with a velocity" in printed
+    # frames per second and the p50/p99 latency of each stage and of a whole frame
+    summary = printed.strip().splitlines()[-1]
+    assert "frames/s" in summary and "latency p50/p99 ms" in summary
+    latencies = {}
+    for part in summary.split(": ", 1)[1].split(", "):
+        name, values = part.split(" ")
+        p50, p99 = (float(v) for v in values.split("/"))
+        assert 0.0 <= p50 <= p99
+        latencies[name] = p50
+    assert set(latencies) == {*image_cli.TRACK_STAGES, "frame"}
+    assert latencies["frame"] >= latencies["extract"]
     # a video of another size than the camera's
     other = write_camera_toml(tmp_path / "other.toml", camera(0.5))
     desired_other = tmp_path / "desired-320.png"

@@ -25,6 +25,8 @@ _Depth = Union[float, npt.ArrayLike]
 
 __all__ = [
     "AdaptiveGain",
+    "AmbiguousContourError",
+    "BorderContactError",
     "CameraError",
     "CameraIntrinsics",
     "ContourError",
@@ -34,27 +36,31 @@ __all__ = [
     "FsvsError",
     "GeometryError",
     "IBVS",
+    "ImageError",
     "InteractionError",
     "LawError",
-    "NormalContourIBVS",
     "MomentError",
     "MomentsServo",
+    "NoContourError",
+    "NormalContourIBVS",
     "PBVS",
     "PathError",
     "PathFollowingServo",
     "Registration",
     "RegistrationError",
+    "RenderError",
     "RotationError",
     "RotationEstimate",
     "ShiftError",
     "ShiftEstimate",
     "StraightLineServo",
-    "__version__",
     "contour_area",
     "contour_centroid",
     "contour_normals",
+    "contour_outline",
     "contour_pose",
     "decompose_homography",
+    "distorted_pixels",
     "estimate_homography",
     "estimate_rotation",
     "estimate_shift",
@@ -70,6 +76,7 @@ __all__ = [
     "project_points",
     "pseudo_inverse",
     "register_contours",
+    "render_polygons",
     "resample_contour",
     "se3_exp",
     "se3_log",
@@ -79,6 +86,7 @@ __all__ = [
     "target_plane",
     "taylor_warp",
     "warp_rotation",
+    "__version__",
 ]
 
 __version__: str
@@ -115,6 +123,21 @@ class PathError(FsvsError):
 
 class RegistrationError(FsvsError):
     """Invalid registration option, or no homography between the contours."""
+
+class ImageError(FsvsError):
+    """Base class of the imaging errors: a bad image, image option or camera file."""
+
+class NoContourError(ImageError):
+    """The image holds no usable target contour (no contrast, or only tiny blobs)."""
+
+class AmbiguousContourError(ImageError):
+    """Several closed contours of (nearly) the same area: which one is the target?"""
+
+class BorderContactError(ImageError):
+    """The target contour touches the image border: it is cut, not closed."""
+
+class RenderError(ImageError):
+    """The target cannot be rendered (a point behind the camera, bad parameters)."""
 
 # --- camera -----------------------------------------------------------------
 
@@ -504,3 +527,37 @@ class PathFollowingServo:
     def bound_active(self) -> bool: ...
     @property
     def error_rms(self) -> float: ...
+
+# --- images --------------------------------------------------------------------
+
+def contour_outline(
+    image: _Array,
+    *,
+    level: Optional[float] = None,
+    levels: Optional[tuple[float, float]] = None,
+    polarity: str = "auto",
+    smooth_sigma: float = 0.0,
+    min_area: float = 20.0,
+    min_contrast: float = 10.0,
+    ambiguity: float = 0.9,
+    method: str = "integral",
+    spacing: Optional[float] = ...,  # 0.5 pixels
+    contour_sigma: float = 0.5,
+) -> tuple[_F64, npt.NDArray[np.int32], float, float, float, float, bool, float]: ...
+def render_polygons(
+    polygons: Union[_Array, Sequence[_Array]],
+    width: int,
+    height: int,
+    *,
+    foreground: float = 50.0,
+    background: float = 200.0,
+    blur_sigma: float = 0.0,
+    noise: float = 0.0,
+    draws: Optional[npt.NDArray[np.float32]] = None,
+) -> npt.NDArray[np.uint8]: ...
+def distorted_pixels(
+    points: _Array,
+    intrinsics: CameraIntrinsics,
+    coefficients: _Array,
+    max_step: float = 1.0,
+) -> _F64: ...

@@ -19,6 +19,7 @@ import json
 import math
 import os
 import sys
+import time
 from pathlib import Path
 from typing import Any, Optional
 
@@ -176,6 +177,23 @@ def _progress(total: Optional[int], enabled: bool) -> Any:
     return tqdm(total=total, unit="frame", desc="track", leave=False)
 
 
+#: The stages timed by ``fsvs track``, in the order of a frame.
+TRACK_STAGES = ("read", "extract", "law")
+
+
+def _latency_summary(frames: int, wall_s: float, stages: dict[str, list[float]]) -> str:
+    """``fps`` over the whole run and the p50/p99 latency (ms) of each stage and a frame."""
+    import numpy as np
+
+    totals = np.sum([np.asarray(stages[k]) for k in TRACK_STAGES], axis=0)
+    parts = []
+    for name, values in [*((k, stages[k]) for k in TRACK_STAGES), ("frame", list(totals))]:
+        ms = 1e3 * np.asarray(values, dtype=np.float64)
+        parts.append(f"{name} {np.percentile(ms, 50):.3f}/{np.percentile(ms, 99):.3f}")
+    fps = frames / wall_s if wall_s > 0.0 else float("inf")
+    return f"{fps:.1f} frames/s; latency p50/p99 ms: " + ", ".join(parts)
+
+
 def _cmd_track(args: argparse.Namespace) -> int:
     from .imaging import ImageError, extract_contour, require_cv2
 
@@ -204,15 +222,20 @@ def _cmd_track(args: argparse.Namespace) -> int:
     tmp = out.with_name(f".{out.name}.tmp")
     failed = 0
     frames = 0
+    stages: dict[str, list[float]] = {k: [] for k in TRACK_STAGES}
     bar = _progress(count if count > 0 else None, not args.quiet and sys.stdout.isatty())
     try:
         with open(tmp, "w", newline="", encoding="utf-8") as handle:
             writer = csv.writer(handle)
             writer.writerow(TRACK_COLUMNS)
+            started = time.perf_counter()
             while True:
+                t0 = time.perf_counter()
                 ok, frame = capture.read()
                 if not ok:
                     break
+                t1 = time.perf_counter()
+                t2 = t3 = 0.0
                 time_s = frames / fps if fps > 0.0 else float("nan")
                 row: list[Any] = [frames, f"{time_s:.6g}"]
                 try:
@@ -223,18 +246,26 @@ def _cmd_track(args: argparse.Namespace) -> int:
                         smooth_sigma=args.smooth,
                         polarity=args.polarity,
                     )
+                    t2 = time.perf_counter()
                     step = _step(current, desired, args)
+                    t3 = time.perf_counter()
                 except (ImageError, ValueError) as err:
+                    t2 = t2 or time.perf_counter()  # a frame without a contour
+                    t3 = time.perf_counter()
                     failed += 1
                     row += [0] + [""] * 10 + [str(err)]
                 else:
                     row += [1] + [f"{v:.9g}" for v in step["velocity"]]
                     row += [step["shift"], f"{step['offset']:.6f}", f"{step['score']:.9g}"]
                     row += [f"{step['error_rms']:.9g}", ""]
+                stages["read"].append(t1 - t0)
+                stages["extract"].append(t2 - t1)
+                stages["law"].append(t3 - t2)
                 writer.writerow(row)
                 frames += 1
                 if bar is not None:
                     bar.update(1)
+        wall_s = time.perf_counter() - started
         if frames == 0:
             os.unlink(tmp)
             return _error(f"{args.video}: no frame could be read")
@@ -249,6 +280,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
             bar.close()
     if not args.quiet:
         print(f"{frames} frames, {frames - failed} with a velocity -> {out}")
+        print(_latency_summary(frames, wall_s, stages))
     return 0 if failed == 0 else 1
 
 

@@ -7,6 +7,7 @@
 //! * [`contour`]: validation, orientation, area, centroid, arc-length resampling;
 //! * [`descriptors`]: Fourier descriptors `Z_k = Σ z_n e^{-2πikn/N}` with cached FFT plans;
 //! * [`shift`]: the cyclic-shift search (`similarity`, `phase`, `affine`) in O(N log N);
+//! * [`image`]: grey images, polygon rendering, sub-pixel contour extraction;
 //! * [`geometry`]: SE(3)/SO(3) exponential and logarithm, projection, homographies;
 //! * [`interaction`]: the point interaction matrix, pseudo-inverses, DOF masks;
 //! * [`moments`]: region moments of a contour, Tahri–Chaumette features and their interaction matrix;
@@ -25,6 +26,7 @@ pub mod camera;
 pub mod contour;
 pub mod descriptors;
 pub mod geometry;
+pub mod image;
 pub mod interaction;
 pub mod laws;
 mod linalg;

@@ -6,6 +6,7 @@
 use fsvs_core::camera::CameraError as CoreCameraError;
 use fsvs_core::contour::ContourError as CoreContourError;
 use fsvs_core::geometry::GeometryError as CoreGeometryError;
+use fsvs_core::image::ImageError as CoreImageError;
 use fsvs_core::interaction::InteractionError as CoreInteractionError;
 use fsvs_core::laws::{LawError as CoreLawError, PathError as CorePathError};
 use fsvs_core::moments::MomentError as CoreMomentError;
@@ -79,6 +80,37 @@ create_exception!(
     "Invalid input to the contour registration, or no homography between the contours."
 );
 
+create_exception!(
+    fsvs,
+    ImageError,
+    FsvsError,
+    "Base class of the imaging errors: a bad image, image option or camera file."
+);
+create_exception!(
+    fsvs,
+    NoContourError,
+    ImageError,
+    "The image holds no usable target contour (no contrast, or only tiny blobs)."
+);
+create_exception!(
+    fsvs,
+    AmbiguousContourError,
+    ImageError,
+    "Several closed contours of (nearly) the same area: which one is the target?"
+);
+create_exception!(
+    fsvs,
+    BorderContactError,
+    ImageError,
+    "The target contour touches the image border: it is cut, not closed."
+);
+create_exception!(
+    fsvs,
+    RenderError,
+    ImageError,
+    "The target cannot be rendered (a point behind the camera, bad parameters)."
+);
+
 /// Registers the exception classes on the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -93,6 +125,14 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PathError", py.get_type::<PathError>())?;
     m.add("MomentError", py.get_type::<MomentError>())?;
     m.add("RegistrationError", py.get_type::<RegistrationError>())?;
+    m.add("ImageError", py.get_type::<ImageError>())?;
+    m.add("NoContourError", py.get_type::<NoContourError>())?;
+    m.add(
+        "AmbiguousContourError",
+        py.get_type::<AmbiguousContourError>(),
+    )?;
+    m.add("BorderContactError", py.get_type::<BorderContactError>())?;
+    m.add("RenderError", py.get_type::<RenderError>())?;
     Ok(())
 }
 
@@ -185,6 +225,19 @@ impl ToPyErr for CoreRegistrationError {
             CoreRegistrationError::Shift(e) => e.to_py(),
             CoreRegistrationError::Geometry(e) => e.to_py(),
             other => RegistrationError::new_err(other.to_string()),
+        }
+    }
+}
+
+impl ToPyErr for CoreImageError {
+    fn to_py(&self) -> PyErr {
+        let msg = self.to_string();
+        match self {
+            CoreImageError::Invalid { .. } => ImageError::new_err(msg),
+            CoreImageError::NoContour(_) => NoContourError::new_err(msg),
+            CoreImageError::Ambiguous(_) => AmbiguousContourError::new_err(msg),
+            CoreImageError::BorderContact(_) => BorderContactError::new_err(msg),
+            CoreImageError::Render { .. } => RenderError::new_err(msg),
         }
     }
 }

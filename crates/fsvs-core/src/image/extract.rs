@@ -1,0 +1,737 @@
+//! The sub-pixel outer contour of a planar target in a grey image (`docs/images.md`).
+//!
+//! 1. Optional Gaussian pre-smoothing (`smooth_sigma` pixels, [`super::filter`]).
+//! 2. Levels ([`super::levels`]): Otsu's split, the class medians `dark` and
+//!    `bright`, the mid-level `(dark + bright)/2`; less than `min_contrast` grey
+//!    levels between them is [`ImageError::NoContour`]. Known levels skip this.
+//! 3. Polarity: a dark target on a bright background or the reverse (`Auto`: the
+//!    background is the class of most image-border pixels).
+//! 4. The outer borders of the 8-connected target regions ([`super::regions`]); the
+//!    largest (by its border area) is the target. None of at least `min_area`
+//!    pixels: `NoContour`; a second one of at least `ambiguity` times its area:
+//!    [`ImageError::Ambiguous`]; a border pixel on the image border:
+//!    [`ImageError::BorderContact`].
+//! 5. Refinement: each border pixel moves along the image gradient `g` (Scharr/32,
+//!    bilinear) to the mid-level crossing nearest to it on the bilinear image
+//!    (profile every 1/8 pixel over ±2.5 pixels, then again over ±1 pixel from the
+//!    first estimate). With [`Refinement::Integral`] the crossings are re-sampled
+//!    every `spacing` pixels by arc length and two steps then place each vertex at
+//!    `t_e = ∫_{−w}^{w} a(t) dt − w` along `g`, `a = (I − bright)/(dark − bright)`,
+//!    `w = 1.5` pixels (exact for a straight edge blurred by any symmetric kernel),
+//!    and a Gaussian of `contour_sigma` pixels along the contour (in the Fourier
+//!    domain, circular) removes the vertex-to-vertex ripple.
+//! 6. Orientation: positive shoelace area in pixel coordinates, first vertex kept.
+//!
+//! Bilinear samples read the image with replicated borders; the Scharr stencil
+//! reflects at the border (OpenCV's `BORDER_REFLECT_101`).
+
+use num_complex::Complex64;
+use rustfft::FftPlanner;
+
+use super::filter::{blur_region, gaussian_kernel, MAX_SIGMA};
+use super::levels::{LevelEstimator, Levels};
+use super::regions::RegionFinder;
+use super::{ImageError, ImageView, Sample};
+use crate::contour;
+use crate::Point2;
+
+/// Which side of the mid-level the target is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Polarity {
+    /// The background is the class of most image-border pixels.
+    #[default]
+    Auto,
+    /// A dark target on a bright background.
+    Dark,
+    /// A bright target on a dark background.
+    Bright,
+}
+
+/// The sub-pixel placement of the vertices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Refinement {
+    /// Mid-level crossings, then the integral of the edge profile (the default).
+    #[default]
+    Integral,
+    /// Mid-level crossings only (linear interpolation of the bilinear profile).
+    Crossing,
+    /// No refinement: the border pixel centres.
+    None,
+}
+
+/// Options of [`extract_outline`]; `ExtractOptions { smooth_sigma: 1.0, ..Default::default() }`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExtractOptions {
+    /// The threshold (grey levels) instead of the mid-level; `None`: the mid-level.
+    pub level: Option<f64>,
+    /// The known `(dark, bright)` levels (a rendered image), instead of Otsu's estimate.
+    pub levels: Option<(f64, f64)>,
+    /// Polarity of the target.
+    pub polarity: Polarity,
+    /// Gaussian pre-smoothing, pixels (0: none).
+    pub smooth_sigma: f64,
+    /// Smallest target region, pixels.
+    pub min_area: f64,
+    /// Smallest grey-level difference between the dark and the bright level.
+    pub min_contrast: f64,
+    /// A second region of at least this fraction of the largest one's area is ambiguous.
+    pub ambiguity: f64,
+    /// Vertex placement.
+    pub refinement: Refinement,
+    /// Vertex spacing along the contour for the integral steps, pixels (`None`: one
+    /// vertex per border pixel, no contour smoothing).
+    pub spacing: Option<f64>,
+    /// Gaussian along the contour after the integral steps, pixels (0: none).
+    pub contour_sigma: f64,
+}
+
+impl Default for ExtractOptions {
+    fn default() -> Self {
+        Self {
+            level: None,
+            levels: None,
+            polarity: Polarity::Auto,
+            smooth_sigma: 0.0,
+            min_area: 20.0,
+            min_contrast: 10.0,
+            ambiguity: 0.9,
+            refinement: Refinement::Integral,
+            spacing: Some(0.5),
+            contour_sigma: 0.5,
+        }
+    }
+}
+
+/// The outline found by [`extract_outline`] (pixels, positive shoelace area).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outline {
+    /// Sub-pixel vertices `[u, v]`.
+    pub points: Vec<Point2>,
+    /// The integer border pixels `[x, y]` of the thresholded target, same orientation.
+    pub boundary: Vec<[i32; 2]>,
+    /// The threshold used (grey levels).
+    pub threshold: f64,
+    /// The dark level.
+    pub dark: f64,
+    /// The bright level.
+    pub bright: f64,
+    /// Area of the thresholded target (border polygon + half perimeter + 1), pixels².
+    pub area: f64,
+    /// Whether the target is darker than the background.
+    pub dark_target: bool,
+    /// Fraction of the border pixels that found a mid-level crossing (0 without refinement).
+    pub refined: f64,
+}
+
+/// Reusable state of the extraction: histograms, runs, the smoothing buffers and
+/// the FFT plans of the contour smoothing.
+pub struct ContourExtractor {
+    levels: LevelEstimator,
+    regions: RegionFinder,
+    smoothed: Vec<f32>,
+    scratch: Vec<f32>,
+    fft: FftPlanner<f64>,
+    spectrum: Vec<Complex64>,
+}
+
+impl Default for ContourExtractor {
+    fn default() -> Self {
+        Self {
+            levels: LevelEstimator::new(),
+            regions: RegionFinder::new(),
+            smoothed: Vec::new(),
+            scratch: Vec::new(),
+            fft: FftPlanner::new(),
+            spectrum: Vec::new(),
+        }
+    }
+}
+
+impl std::fmt::Debug for ContourExtractor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ContourExtractor").finish_non_exhaustive()
+    }
+}
+
+fn check_options(o: &ExtractOptions) -> Result<(), ImageError> {
+    let nonneg = |v: f64, name: &'static str, max: f64| {
+        if v.is_finite() && v >= 0.0 && v <= max {
+            Ok(())
+        } else {
+            Err(ImageError::invalid(
+                name,
+                format!("expected a value in [0, {max}], got {v}"),
+            ))
+        }
+    };
+    nonneg(o.smooth_sigma, "smooth_sigma", MAX_SIGMA)?;
+    nonneg(o.contour_sigma, "contour_sigma", MAX_SIGMA)?;
+    nonneg(o.min_area, "min_area", f64::MAX)?;
+    nonneg(o.min_contrast, "min_contrast", f64::MAX)?;
+    nonneg(o.ambiguity, "ambiguity", f64::MAX)?;
+    if let Some(s) = o.spacing {
+        if !(s.is_finite() && (0.05..=10.0).contains(&s)) {
+            return Err(ImageError::invalid(
+                "spacing",
+                format!("expected spacing in [0.05, 10] pixels, got {s}"),
+            ));
+        }
+    }
+    if let Some(l) = o.level {
+        if !l.is_finite() {
+            return Err(ImageError::invalid(
+                "level",
+                format!("expected a finite level, got {l}"),
+            ));
+        }
+    }
+    if let Some((a, b)) = o.levels {
+        if !(a.is_finite() && b.is_finite()) {
+            return Err(ImageError::invalid(
+                "levels",
+                format!("expected finite levels, got ({a}, {b})"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Bilinear and Scharr access to the working image (the input, or its smoothed copy).
+#[derive(Clone, Copy)]
+struct Field<'a, T> {
+    view: ImageView<'a, T>,
+    w: usize,
+    h: usize,
+}
+
+impl<T: Sample> Field<'_, T> {
+    #[inline(always)]
+    fn at(&self, x: usize, y: usize) -> f32 {
+        self.view.at(x, y)
+    }
+
+    /// Bilinear sample at `(x, y)`, replicated borders.
+    #[inline]
+    fn sample(&self, x: f64, y: f64) -> f64 {
+        // Inside the image (the usual case) `floor` is the truncation and no clamping
+        // is needed; the arithmetic is the same as on the border path.
+        if x >= 0.0 && y >= 0.0 {
+            let (x0, y0) = (x as usize, y as usize);
+            if x0 + 1 < self.w && y0 + 1 < self.h {
+                let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+                let (r0, r1) = (self.view.row(y0), self.view.row(y0 + 1));
+                let (a, b) = (&r0[x0..x0 + 2], &r1[x0..x0 + 2]);
+                let top = f64::from(a[0].to_f32()) * (1.0 - fx) + f64::from(a[1].to_f32()) * fx;
+                let bottom = f64::from(b[0].to_f32()) * (1.0 - fx) + f64::from(b[1].to_f32()) * fx;
+                return top * (1.0 - fy) + bottom * fy;
+            }
+        }
+        self.sample_border(x, y)
+    }
+
+    /// [`Self::sample`] near (or beyond) the image border.
+    #[cold]
+    fn sample_border(&self, x: f64, y: f64) -> f64 {
+        let (xf, yf) = (x.floor(), y.floor());
+        let (fx, fy) = (x - xf, y - yf);
+        let cx = |i: f64| i.clamp(0.0, (self.w - 1) as f64) as usize;
+        let cy = |i: f64| i.clamp(0.0, (self.h - 1) as f64) as usize;
+        let (x0, x1, y0, y1) = (cx(xf), cx(xf + 1.0), cy(yf), cy(yf + 1.0));
+        let top = f64::from(self.at(x0, y0)) * (1.0 - fx) + f64::from(self.at(x1, y0)) * fx;
+        let bottom = f64::from(self.at(x0, y1)) * (1.0 - fx) + f64::from(self.at(x1, y1)) * fx;
+        top * (1.0 - fy) + bottom * fy
+    }
+
+    /// Scharr gradient / 32 at the integer pixel `(x, y)` (reflect-101 borders).
+    #[inline]
+    fn scharr(&self, x: usize, y: usize) -> [f64; 2] {
+        if x >= 1 && y >= 1 && x + 1 < self.w && y + 1 < self.h {
+            let (a, b, c) = (
+                &self.view.row(y - 1)[x - 1..x + 2],
+                &self.view.row(y)[x - 1..x + 2],
+                &self.view.row(y + 1)[x - 1..x + 2],
+            );
+            let p = |r: &[T], i: usize| f64::from(r[i].to_f32());
+            let gx =
+                3.0 * (p(a, 2) - p(a, 0)) + 10.0 * (p(b, 2) - p(b, 0)) + 3.0 * (p(c, 2) - p(c, 0));
+            let gy =
+                3.0 * (p(c, 0) - p(a, 0)) + 10.0 * (p(c, 1) - p(a, 1)) + 3.0 * (p(c, 2) - p(a, 2));
+            return [gx / 32.0, gy / 32.0];
+        }
+        self.scharr_border(x, y)
+    }
+
+    /// [`Self::scharr`] on the image border (reflect-101).
+    #[cold]
+    fn scharr_border(&self, x: usize, y: usize) -> [f64; 2] {
+        let r = |i: isize, n: usize| -> usize {
+            if n == 1 {
+                0
+            } else if i < 0 {
+                (-i) as usize
+            } else if i as usize >= n {
+                2 * (n - 1) - i as usize
+            } else {
+                i as usize
+            }
+        };
+        let (xi, yi) = (x as isize, y as isize);
+        let (xm, xp) = (r(xi - 1, self.w), r(xi + 1, self.w));
+        let (ym, yp) = (r(yi - 1, self.h), r(yi + 1, self.h));
+        let p = |a: usize, b: usize| f64::from(self.at(a, b));
+        let gx = 3.0 * (p(xp, ym) - p(xm, ym))
+            + 10.0 * (p(xp, y) - p(xm, y))
+            + 3.0 * (p(xp, yp) - p(xm, yp));
+        let gy = 3.0 * (p(xm, yp) - p(xm, ym))
+            + 10.0 * (p(x, yp) - p(x, ym))
+            + 3.0 * (p(xp, yp) - p(xp, ym));
+        [gx / 32.0, gy / 32.0]
+    }
+
+    /// The bilinear interpolation of the Scharr gradient at `p` (replicated borders).
+    #[inline]
+    fn gradient(&self, p: Point2) -> [f64; 2] {
+        let floor = |v: f64| {
+            if v >= 0.0 && v < 1e15 {
+                (v as u64) as f64
+            } else {
+                v.floor()
+            }
+        };
+        let (xf, yf) = (floor(p[0]), floor(p[1]));
+        let (fx, fy) = (p[0] - xf, p[1] - yf);
+        let cx = |i: f64| i.clamp(0.0, (self.w - 1) as f64) as usize;
+        let cy = |i: f64| i.clamp(0.0, (self.h - 1) as f64) as usize;
+        let (x0, x1, y0, y1) = (cx(xf), cx(xf + 1.0), cy(yf), cy(yf + 1.0));
+        let (a, b, c, d) = (
+            self.scharr(x0, y0),
+            self.scharr(x1, y0),
+            self.scharr(x0, y1),
+            self.scharr(x1, y1),
+        );
+        let mut g = [0.0; 2];
+        for k in 0..2 {
+            let top = a[k] * (1.0 - fx) + b[k] * fx;
+            let bottom = c[k] * (1.0 - fx) + d[k] * fx;
+            g[k] = top * (1.0 - fy) + bottom * fy;
+        }
+        g
+    }
+
+    /// The unit gradient at `p`, or `fallback` where it is weaker than `floor`.
+    #[inline]
+    fn normal(&self, p: Point2, fallback: Point2, floor: f64) -> Point2 {
+        let g = self.gradient(p);
+        let norm = (g[0] * g[0] + g[1] * g[1]).sqrt();
+        if norm < floor {
+            fallback
+        } else {
+            let n = norm.max(1e-12);
+            [g[0] / n, g[1] / n]
+        }
+    }
+
+    /// Offset `t` of the mid-level crossing nearest to 0 along `p + t·n`, `t` sampled
+    /// every `step` over `[−half, half]`; `None` without a crossing. Of two crossings
+    /// equally near, the one at negative `t`. The intervals are visited from the
+    /// middle outwards and each sample is read at most once.
+    fn crossing(&self, p: Point2, n: Point2, threshold: f64, half: f64, step: f64) -> Option<f64> {
+        const MAX: usize = 64;
+        let count = (2.0 * half / step).round() as usize + 1;
+        let t = |i: usize| -half + i as f64 * step;
+        let intervals = count - 1;
+        if intervals % 2 != 0 || count > MAX {
+            return self.crossing_scan(p, n, threshold, half, step);
+        }
+        let mut cache = [f64::NAN; MAX];
+        let mut value = |i: usize| {
+            if cache[i].is_nan() {
+                cache[i] = self.sample(p[0] + t(i) * n[0], p[1] + t(i) * n[1]) - threshold;
+            }
+            cache[i]
+        };
+        let centre = intervals / 2;
+        for k in 0..centre {
+            for i in [centre - 1 - k, centre + k] {
+                let (a, b) = (value(i), value(i + 1));
+                if a == 0.0 || a * b < 0.0 {
+                    let frac = if a == b { 0.0 } else { a / (a - b) };
+                    return Some(t(i) + frac * step);
+                }
+            }
+        }
+        None
+    }
+
+    /// [`Self::crossing`] by a scan of every interval (an odd number of intervals).
+    fn crossing_scan(
+        &self,
+        p: Point2,
+        n: Point2,
+        threshold: f64,
+        half: f64,
+        step: f64,
+    ) -> Option<f64> {
+        let count = (2.0 * half / step).round() as usize + 1;
+        let t = |i: usize| -half + i as f64 * step;
+        let value = |i: usize| self.sample(p[0] + t(i) * n[0], p[1] + t(i) * n[1]) - threshold;
+        let mut best: Option<(f64, f64)> = None; // (|mid|, offset)
+        let mut a = value(0);
+        for i in 0..count - 1 {
+            let b = value(i + 1);
+            if a == 0.0 || a * b < 0.0 {
+                let mid = (0.5 * (t(i) + t(i + 1))).abs();
+                if best.is_none_or(|(m, _)| mid < m) {
+                    let frac = if a == b { 0.0 } else { a / (a - b) };
+                    best = Some((mid, t(i) + frac * step));
+                }
+            }
+            a = b;
+        }
+        best.map(|(_, offset)| offset)
+    }
+
+    /// The integral-of-the-profile offset along the unit normal `n` (1.5 px, 1/8 px).
+    fn integral_offset(&self, p: Point2, n: Point2, dark: f64, bright: f64) -> f64 {
+        const HALF: f64 = 1.5;
+        const STEP: f64 = 0.125;
+        let count = (2.0 * HALF / STEP).round() as usize + 1;
+        let scale = 1.0 / (dark - bright);
+        let a = |i: usize| {
+            let t = -HALF + i as f64 * STEP;
+            (self.sample(p[0] + t * n[0], p[1] + t * n[1]) - bright) * scale
+        };
+        let mut sum = 0.0;
+        let mut prev = a(0);
+        for i in 1..count {
+            let cur = a(i);
+            sum += 0.5 * (prev + cur);
+            prev = cur;
+        }
+        sum * STEP - HALF
+    }
+}
+
+/// `points` without the vertices that repeat their successor (closed, 1e-6 pixels).
+fn drop_duplicates(points: &mut Vec<Point2>) {
+    let n = points.len();
+    if n < 2 {
+        return;
+    }
+    let keep: Vec<bool> = (0..n)
+        .map(|i| {
+            let (a, b) = (points[i], points[(i + 1) % n]);
+            (a[0] - b[0]).hypot(a[1] - b[1]) > 1e-6
+        })
+        .collect();
+    let mut k = 0;
+    points.retain(|_| {
+        let r = keep[k];
+        k += 1;
+        r
+    });
+}
+
+/// The contour's geometric normals from `p[i+2] − p[i−2]`.
+fn geometric_normals(points: &[Point2]) -> Vec<Point2> {
+    let n = points.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (points[(i + 2 * n - 2) % n], points[(i + 2) % n]);
+            let t = [b[0] - a[0], b[1] - a[1]];
+            let len = t[0].hypot(t[1]).max(1e-12);
+            [t[1] / len, -t[0] / len]
+        })
+        .collect()
+}
+
+impl ContourExtractor {
+    /// A new extractor (buffers grow on first use).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The outer contour of the target in `image` at sub-pixel precision (pixels).
+    ///
+    /// Errors: [`ImageError::Invalid`] (image smaller than 3×3, non-finite samples, a
+    /// bad option), [`ImageError::NoContour`], [`ImageError::Ambiguous`],
+    /// [`ImageError::BorderContact`].
+    pub fn extract<T: Sample>(
+        &mut self,
+        image: ImageView<'_, T>,
+        options: &ExtractOptions,
+    ) -> Result<Outline, ImageError> {
+        check_options(options)?;
+        let (w, h) = (image.width(), image.height());
+        if w < 3 || h < 3 {
+            return Err(ImageError::invalid(
+                "image",
+                format!("expected an image of at least 3x3 pixels, got {w}x{h}"),
+            ));
+        }
+        if !image.all_finite() {
+            return Err(ImageError::invalid(
+                "image",
+                "expected a uint8 image (or finite numbers)",
+            ));
+        }
+        let mut smoothed = std::mem::take(&mut self.smoothed);
+        let result = if options.smooth_sigma > 0.0 {
+            let kernel = gaussian_kernel(options.smooth_sigma, "smooth_sigma")?;
+            smoothed.clear();
+            smoothed.resize(w * h, 0.0);
+            blur_region(
+                image,
+                &kernel,
+                [0, 0, w, h],
+                &mut self.scratch,
+                &mut smoothed,
+            );
+            match ImageView::contiguous(&smoothed, w, h) {
+                Ok(view) => self.extract_work(Field { view, w, h }, options),
+                Err(e) => Err(e),
+            }
+        } else {
+            self.extract_work(Field { view: image, w, h }, options)
+        };
+        self.smoothed = smoothed;
+        result
+    }
+
+    fn extract_work<T: Sample>(
+        &mut self,
+        field: Field<'_, T>,
+        o: &ExtractOptions,
+    ) -> Result<Outline, ImageError> {
+        let (w, h) = (field.w, field.h);
+        let Levels {
+            threshold,
+            dark,
+            bright,
+        } = match o.levels {
+            Some((a, b)) => {
+                let (dark, bright) = if a <= b { (a, b) } else { (b, a) };
+                Levels {
+                    threshold: o.level.unwrap_or(0.5 * (dark + bright)),
+                    dark,
+                    bright,
+                }
+            }
+            None => self
+                .levels
+                .estimate(field.view, o.level, T::ALWAYS_FINITE)?,
+        };
+        if bright - dark < o.min_contrast {
+            return Err(ImageError::NoContour(format!(
+                "no contrast: the two grey-level classes differ by {:.1} < {} grey levels",
+                bright - dark,
+                o.min_contrast
+            )));
+        }
+        let dark_target = match o.polarity {
+            Polarity::Dark => true,
+            Polarity::Bright => false,
+            Polarity::Auto => {
+                let t = threshold as f32;
+                let mut above = 0usize;
+                let mut total = 0usize;
+                let mut count = |x: usize, y: usize| {
+                    total += 1;
+                    if field.at(x, y) > t {
+                        above += 1;
+                    }
+                };
+                for x in 0..w {
+                    count(x, 0);
+                    count(x, h - 1);
+                }
+                for y in 1..h - 1 {
+                    count(0, y);
+                    count(w - 1, y);
+                }
+                2 * above >= total
+            }
+        };
+        let t32 = threshold as f32;
+        let borders = if dark_target {
+            self.regions
+                .outer_borders(w, h, |x, y| field.at(x, y) < t32)
+        } else {
+            self.regions
+                .outer_borders(w, h, |x, y| field.at(x, y) > t32)
+        };
+        let what = if dark_target { "dark" } else { "bright" };
+        let mut candidates: Vec<(f64, usize)> = borders
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.area >= o.min_area && b.pixels.len() >= 4)
+            .map(|(i, b)| (b.area, i))
+            .collect();
+        if candidates.is_empty() {
+            return Err(ImageError::NoContour(format!(
+                "no {what} region of at least {} pixels at the mid-level {threshold:.1} \
+                 (levels {dark:.1} / {bright:.1})",
+                o.min_area
+            )));
+        }
+        // largest first; equal areas keep raster order (a stable sort)
+        candidates.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let (best_area, best) = candidates[0];
+        if candidates.len() > 1 && candidates[1].0 >= o.ambiguity * best_area {
+            let similar = candidates
+                .iter()
+                .filter(|(a, _)| *a >= o.ambiguity * best_area)
+                .count();
+            return Err(ImageError::Ambiguous(format!(
+                "{similar} {what} regions of nearly the same area ({best_area:.0} and {:.0} \
+                 pixels): cannot tell which one is the target",
+                candidates[1].0
+            )));
+        }
+        let mut boundary = borders
+            .into_iter()
+            .nth(best)
+            .map(|b| b.pixels)
+            .unwrap_or_default();
+        let touching = boundary
+            .iter()
+            .filter(|p| p[0] <= 0 || p[1] <= 0 || p[0] as usize >= w - 1 || p[1] as usize >= h - 1)
+            .count();
+        if touching > 0 {
+            return Err(ImageError::BorderContact(format!(
+                "the target contour touches the image border at {touching} pixel(s): \
+                 it is cut by the image edge"
+            )));
+        }
+        let mut points: Vec<Point2> = boundary
+            .iter()
+            .map(|p| [f64::from(p[0]), f64::from(p[1])])
+            .collect();
+        let mut refined = 0.0;
+        if o.refinement != Refinement::None {
+            let floor = 0.02 * (bright - dark);
+            let fallback = geometric_normals(&points);
+            let mut ok = vec![false; points.len()];
+            for (i, p) in points.iter_mut().enumerate() {
+                let n1 = field.normal(*p, fallback[i], floor);
+                let Some(t1) = field.crossing(*p, n1, threshold, 2.5, 0.125) else {
+                    continue;
+                };
+                let first = [p[0] + t1 * n1[0], p[1] + t1 * n1[1]];
+                let n2 = field.normal(first, n1, floor);
+                match field.crossing(first, n2, threshold, 1.0, 0.125) {
+                    Some(t2) => {
+                        *p = [first[0] + t2 * n2[0], first[1] + t2 * n2[1]];
+                        ok[i] = true;
+                    }
+                    None => *p = first,
+                }
+            }
+            let good = ok.iter().filter(|&&v| v).count();
+            refined = good as f64 / ok.len().max(1) as f64;
+            if o.refinement == Refinement::Integral {
+                let mut usable = ok;
+                if let Some(spacing) = o.spacing {
+                    let mut kept: Vec<Point2> = if good >= 8 {
+                        points
+                            .iter()
+                            .zip(&usable)
+                            .filter(|(_, &u)| u)
+                            .map(|(p, _)| *p)
+                            .collect()
+                    } else {
+                        points.clone()
+                    };
+                    drop_duplicates(&mut kept);
+                    let perimeter: f64 = (0..kept.len())
+                        .map(|i| {
+                            let (a, b) = (kept[i], kept[(i + kept.len() - 1) % kept.len()]);
+                            (a[0] - b[0]).hypot(a[1] - b[1])
+                        })
+                        .sum();
+                    let count = ((perimeter / spacing).round() as usize).max(8);
+                    points = contour::resample(&kept, count).map_err(|e| {
+                        ImageError::NoContour(format!("the target contour is degenerate: {e}"))
+                    })?;
+                    usable = vec![true; points.len()];
+                }
+                for _ in 0..2 {
+                    for (p, &u) in points.iter_mut().zip(&usable) {
+                        let n = field.normal(*p, [0.0, 0.0], floor);
+                        if !u || n[0].hypot(n[1]) <= 0.5 {
+                            continue;
+                        }
+                        let t = field.integral_offset(*p, n, dark, bright);
+                        if t.abs() <= 0.5 {
+                            *p = [p[0] + t * n[0], p[1] + t * n[1]];
+                        }
+                    }
+                }
+                if let Some(spacing) = o.spacing {
+                    if o.contour_sigma > 0.0 {
+                        self.smooth_closed(&mut points, o.contour_sigma / spacing);
+                    }
+                }
+            }
+        }
+        drop_duplicates(&mut points);
+        if points.len() < contour::MIN_POINTS {
+            return Err(ImageError::NoContour(format!(
+                "the target contour has only {} distinct points",
+                points.len()
+            )));
+        }
+        let area = contour::validate(&points, "contour")
+            .map_err(|e| ImageError::NoContour(format!("the target contour is degenerate: {e}")))?;
+        if area < 0.0 {
+            contour::reverse_keep_first(&mut points);
+            let first = boundary.first().copied();
+            boundary[1..].reverse();
+            debug_assert_eq!(boundary.first().copied(), first);
+        }
+        Ok(Outline {
+            points,
+            boundary,
+            threshold,
+            dark,
+            bright,
+            area: best_area,
+            dark_target,
+            refined,
+        })
+    }
+
+    /// Circular Gaussian smoothing of a closed polyline along its vertex index
+    /// (`sigma` vertices): `Z_k ← Z_k·exp(−½(2πkσ/n)²)` in the Fourier domain.
+    fn smooth_closed(&mut self, points: &mut [Point2], sigma: f64) {
+        let n = points.len();
+        if n == 0 {
+            return;
+        }
+        self.spectrum.clear();
+        self.spectrum
+            .extend(points.iter().map(|p| Complex64::new(p[0], p[1])));
+        self.fft.plan_fft_forward(n).process(&mut self.spectrum);
+        for (k, z) in self.spectrum.iter_mut().enumerate() {
+            let f = if 2 * k < n {
+                k as f64
+            } else {
+                k as f64 - n as f64
+            };
+            let a = 2.0 * std::f64::consts::PI * f * sigma / n as f64;
+            *z *= (-0.5 * a * a).exp() / n as f64;
+        }
+        self.fft.plan_fft_inverse(n).process(&mut self.spectrum);
+        for (p, z) in points.iter_mut().zip(&self.spectrum) {
+            *p = [z.re, z.im];
+        }
+    }
+}
+
+/// [`ContourExtractor::extract`] with a fresh extractor.
+pub fn extract_outline<T: Sample>(
+    image: ImageView<'_, T>,
+    options: &ExtractOptions,
+) -> Result<Outline, ImageError> {
+    ContourExtractor::new().extract(image, options)
+}
