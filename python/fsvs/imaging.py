@@ -5,24 +5,23 @@ with the centre of pixel ``(i, j)`` (column ``i``, row ``j``) at ``u = i, v = j`
 (OpenCV's and ViSP's convention); normalized image coordinates ``x = X/Z``.
 Images are 2-D ``uint8`` arrays of shape ``(height, width)`` (grey levels 0..255).
 
-Three parts, all on OpenCV (imported lazily: ``pip install opencv-python-headless``):
+Three parts; the rendering and the extraction run in the Rust core (GIL released),
+OpenCV (imported lazily: ``pip install opencv-python-headless``) reads files, video
+and cameras, converts colour and undistorts:
 
 * :func:`render_target` / :func:`render_polygons`: an anti-aliased grayscale image
-  of filled polygons.  Each polygon is filled on a ``supersample`` times finer grid
-  with :func:`cv2.fillPoly` (8 fractional bits for the vertices) and averaged down
-  (``cv2.INTER_AREA``, the exact block mean).  ``fillPoly`` also fills the pixels
-  that the polygon outline passes through (a bias of half a fine pixel outwards),
-  so the outline drawn by :func:`cv2.polylines` is counted half: measured over
-  random sub-pixel placements, the area is then unbiased to 0.01-0.02 fine pixels
-  per unit of perimeter.  Then an optional Gaussian blur (``cv2.GaussianBlur``,
-  ``blur_sigma`` pixels) and seeded Gaussian noise (``noise`` grey levels).
+  of filled polygons by exact area coverage (:func:`fsvs.render_polygons`: each
+  pixel's grey level from the exact fraction of its square inside the polygons),
+  then an optional Gaussian blur (``blur_sigma`` pixels) and seeded Gaussian noise
+  (``noise`` grey levels, drawn here with numpy).  A camera file with distortion
+  coefficients renders the distorted image (:func:`fsvs.distorted_pixels`).
 * :func:`contour_pixels` / :func:`extract_contour`: the outer contour of the
-  target at sub-pixel precision (threshold at the mid-level, ``cv2.findContours``,
-  the largest closed contour, every boundary pixel moved onto the mid-level
-  iso-line along the image gradient), then (``extract_contour``) converted to
-  normalized coordinates (``cv2.undistortPoints`` when the camera has lens
-  distortion), put in the canonical orientation (:func:`fsvs.orient_contour`) and
-  resampled to N points by arc length (:func:`fsvs.resample_contour`).
+  target at sub-pixel precision (:func:`fsvs.contour_outline`: levels, the outer
+  border of the largest 8-connected region at the mid-level, crossings and the
+  integral placement along the image gradient), then (``extract_contour``)
+  converted to normalized coordinates (``cv2.undistortPoints`` when the camera has
+  lens distortion), put in the canonical orientation (:func:`fsvs.orient_contour`)
+  and resampled to N points by arc length (:func:`fsvs.resample_contour`).
 * :func:`load_camera`: a small TOML file (``[camera] fx, fy, cx, cy, width,
   height``) or an OpenCV calibration file (YAML, XML or JSON read with
   ``cv2.FileStorage``: ``camera_matrix``, ``image_width``, ``image_height`` and

@@ -9,6 +9,13 @@ use pyo3::prelude::*;
 use crate::convert::points_to_py;
 use crate::errors::{ImageError, MapPyErr};
 
+thread_local! {
+    /// One extractor per thread: its histograms, buffers and FFT plans are reused
+    /// from call to call (a camera loop extracts from every frame).
+    static EXTRACTOR: std::cell::RefCell<ContourExtractor> =
+        std::cell::RefCell::new(ContourExtractor::new());
+}
+
 /// Runs the extraction on a 2-D array view: zero-copy when it is C-contiguous.
 fn run<T: Sample + numpy::Element>(
     py: Python<'_>,
@@ -27,7 +34,10 @@ fn run<T: Sample + numpy::Element>(
     };
     py.detach(|| {
         let image = ImageView::contiguous(data, w, h)?;
-        ContourExtractor::new().extract(image, options)
+        EXTRACTOR.with(|e| match e.try_borrow_mut() {
+            Ok(mut extractor) => extractor.extract(image, options),
+            Err(_) => ContourExtractor::new().extract(image, options),
+        })
     })
     .py_err()
 }

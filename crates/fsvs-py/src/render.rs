@@ -10,6 +10,12 @@ use crate::camera::CameraIntrinsics;
 use crate::convert::{count, points, points_to_py, weights};
 use crate::errors::{MapPyErr, RenderError};
 
+thread_local! {
+    /// One renderer per thread: its coverage and blur buffers are reused from call
+    /// to call (a simulated camera renders every step).
+    static RENDERER: std::cell::RefCell<Renderer> = std::cell::RefCell::new(Renderer::new());
+}
+
 fn render_err(msg: String) -> PyErr {
     RenderError::new_err(msg)
 }
@@ -100,8 +106,11 @@ pub fn render_polygons<'py>(
                 draws: d,
                 sigma: noise,
             });
-            Renderer::new()
-                .render(&refs, w, h, &options, noise, &mut out)
+            RENDERER
+                .with(|r| match r.try_borrow_mut() {
+                    Ok(mut renderer) => renderer.render(&refs, w, h, &options, noise, &mut out),
+                    Err(_) => Renderer::new().render(&refs, w, h, &options, noise, &mut out),
+                })
                 .map(|()| out)
         })
         .py_err()?;

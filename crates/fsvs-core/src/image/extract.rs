@@ -292,7 +292,7 @@ impl<T: Sample> Field<'_, T> {
     #[inline]
     fn gradient(&self, p: Point2) -> [f64; 2] {
         let floor = |v: f64| {
-            if v >= 0.0 && v < 1e15 {
+            if (0.0..1e15).contains(&v) {
                 (v as u64) as f64
             } else {
                 v.floor()
@@ -321,14 +321,7 @@ impl<T: Sample> Field<'_, T> {
     /// The unit gradient at `p`, or `fallback` where it is weaker than `floor`.
     #[inline]
     fn normal(&self, p: Point2, fallback: Point2, floor: f64) -> Point2 {
-        let g = self.gradient(p);
-        let norm = (g[0] * g[0] + g[1] * g[1]).sqrt();
-        if norm < floor {
-            fallback
-        } else {
-            let n = norm.max(1e-12);
-            [g[0] / n, g[1] / n]
-        }
+        unit(self.gradient(p), floor, fallback)
     }
 
     /// Offset `t` of the mid-level crossing nearest to 0 along `p + t·n`, `t` sampled
@@ -410,6 +403,143 @@ impl<T: Sample> Field<'_, T> {
         }
         sum * STEP - HALF
     }
+
+    /// One integral step at `p`: the unit gradient `n` (none weaker than `floor`:
+    /// `p` stays), the offset `t` of [`Self::integral_offset`], and `p + t·n` when
+    /// `|t| ≤ 0.5`. Away from the image border the pixels around `p` are read once
+    /// into a [`Patch`] (the same arithmetic, the same result).
+    fn integral_move(&self, p: Point2, floor: f64, dark: f64, bright: f64) -> Point2 {
+        let (n, t) = match Patch::around(self, p) {
+            Some(patch) => {
+                let n = unit(patch.gradient(p), floor, [0.0, 0.0]);
+                if n[0] * n[0] + n[1] * n[1] <= 0.25 {
+                    return p;
+                }
+                (n, patch.integral_offset(p, n, dark, bright))
+            }
+            None => {
+                let n = self.normal(p, [0.0, 0.0], floor);
+                if n[0] * n[0] + n[1] * n[1] <= 0.25 {
+                    return p;
+                }
+                (n, self.integral_offset(p, n, dark, bright))
+            }
+        };
+        if t.abs() <= 0.5 {
+            [p[0] + t * n[0], p[1] + t * n[1]]
+        } else {
+            p
+        }
+    }
+}
+
+/// `g/|g|`, or `fallback` where `|g| < floor`.
+#[inline]
+fn unit(g: [f64; 2], floor: f64, fallback: Point2) -> Point2 {
+    let norm = (g[0] * g[0] + g[1] * g[1]).sqrt();
+    if norm < floor {
+        fallback
+    } else {
+        let n = norm.max(1e-12);
+        [g[0] / n, g[1] / n]
+    }
+}
+
+/// The 6×6 pixels `⌊p⌋ − 2 … ⌊p⌋ + 3` (both axes) as `f64`: everything an integral
+/// step at `p` reads (the Scharr stencils of the gradient's four pixels and the
+/// bilinear samples within 1.5 pixels of `p`).
+struct Patch {
+    ox: usize,
+    oy: usize,
+    v: [[f64; 6]; 6],
+}
+
+impl Patch {
+    /// The patch around `p`, or `None` near the image border.
+    #[inline]
+    fn around<T: Sample>(field: &Field<'_, T>, p: Point2) -> Option<Self> {
+        if !(p[0] >= 2.0 && p[1] >= 2.0) {
+            return None;
+        }
+        let (x, y) = (p[0] as usize, p[1] as usize);
+        if x + 3 >= field.w || y + 3 >= field.h {
+            return None;
+        }
+        let (ox, oy) = (x - 2, y - 2);
+        let mut v = [[0.0; 6]; 6];
+        for (r, out) in v.iter_mut().enumerate() {
+            let row = &field.view.row(oy + r)[ox..ox + 6];
+            for (o, s) in out.iter_mut().zip(row) {
+                *o = f64::from(s.to_f32());
+            }
+        }
+        Some(Self { ox, oy, v })
+    }
+
+    /// [`Field::scharr`] at the pixel `(x, y)` (global indices, inside the patch).
+    #[inline(always)]
+    fn scharr(&self, x: usize, y: usize) -> [f64; 2] {
+        let (c, r) = (x - self.ox, y - self.oy);
+        let (a, b, d) = (&self.v[r - 1], &self.v[r], &self.v[r + 1]);
+        let gx = 3.0 * (a[c + 1] - a[c - 1])
+            + 10.0 * (b[c + 1] - b[c - 1])
+            + 3.0 * (d[c + 1] - d[c - 1]);
+        let gy = 3.0 * (d[c - 1] - a[c - 1]) + 10.0 * (d[c] - a[c]) + 3.0 * (d[c + 1] - a[c + 1]);
+        [gx / 32.0, gy / 32.0]
+    }
+
+    /// [`Field::gradient`] at `p` (the patch's centre point).
+    #[inline]
+    fn gradient(&self, p: Point2) -> [f64; 2] {
+        let (x0, y0) = (p[0] as usize, p[1] as usize);
+        let (fx, fy) = (p[0] - x0 as f64, p[1] - y0 as f64);
+        let (a, b, c, d) = (
+            self.scharr(x0, y0),
+            self.scharr(x0 + 1, y0),
+            self.scharr(x0, y0 + 1),
+            self.scharr(x0 + 1, y0 + 1),
+        );
+        let mut g = [0.0; 2];
+        for k in 0..2 {
+            let top = a[k] * (1.0 - fx) + b[k] * fx;
+            let bottom = c[k] * (1.0 - fx) + d[k] * fx;
+            g[k] = top * (1.0 - fy) + bottom * fy;
+        }
+        g
+    }
+
+    /// [`Field::sample`] at `(x, y)` within 1.5 pixels of the patch's centre point.
+    #[inline(always)]
+    fn sample(&self, x: f64, y: f64) -> f64 {
+        let (x0, y0) = (x as usize, y as usize);
+        let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+        let (c, r) = (x0 - self.ox, y0 - self.oy);
+        let (a, b) = (&self.v[r], &self.v[r + 1]);
+        let top = a[c] * (1.0 - fx) + a[c + 1] * fx;
+        let bottom = b[c] * (1.0 - fx) + b[c + 1] * fx;
+        top * (1.0 - fy) + bottom * fy
+    }
+
+    /// [`Field::integral_offset`] from the patch.
+    #[inline]
+    fn integral_offset(&self, p: Point2, n: Point2, dark: f64, bright: f64) -> f64 {
+        const HALF: f64 = 1.5;
+        const STEP: f64 = 0.125;
+        const COUNT: usize = 25; // (2·HALF/STEP) + 1
+        let scale = 1.0 / (dark - bright);
+        let a = |i: usize| {
+            let t = -HALF + i as f64 * STEP;
+            (self.sample(p[0] + t * n[0], p[1] + t * n[1]) - bright) * scale
+        };
+        let mut sum = 0.0;
+        let mut prev = a(0);
+        for i in 1..COUNT {
+            let cur = a(i);
+            sum += 0.5 * (prev + cur);
+            prev = cur;
+        }
+        sum * STEP - HALF
+    }
 }
 
 /// `points` without the vertices that repeat their successor (closed, 1e-6 pixels).
@@ -421,7 +551,10 @@ fn drop_duplicates(points: &mut Vec<Point2>) {
     let keep: Vec<bool> = (0..n)
         .map(|i| {
             let (a, b) = (points[i], points[(i + 1) % n]);
-            (a[0] - b[0]).hypot(a[1] - b[1]) > 1e-6
+            {
+                let d = [a[0] - b[0], a[1] - b[1]];
+                d[0] * d[0] + d[1] * d[1] > 1e-12
+            }
         })
         .collect();
     let mut k = 0;
@@ -439,7 +572,7 @@ fn geometric_normals(points: &[Point2]) -> Vec<Point2> {
         .map(|i| {
             let (a, b) = (points[(i + 2 * n - 2) % n], points[(i + 2) % n]);
             let t = [b[0] - a[0], b[1] - a[1]];
-            let len = t[0].hypot(t[1]).max(1e-12);
+            let len = (t[0] * t[0] + t[1] * t[1]).sqrt().max(1e-12);
             [t[1] / len, -t[0] / len]
         })
         .collect()
@@ -554,11 +687,9 @@ impl ContourExtractor {
         };
         let t32 = threshold as f32;
         let borders = if dark_target {
-            self.regions
-                .outer_borders(w, h, |x, y| field.at(x, y) < t32)
+            self.regions.outer_borders_of(field.view, |v| v < t32)
         } else {
-            self.regions
-                .outer_borders(w, h, |x, y| field.at(x, y) > t32)
+            self.regions.outer_borders_of(field.view, |v| v > t32)
         };
         let what = if dark_target { "dark" } else { "bright" };
         let mut candidates: Vec<(f64, usize)> = borders
@@ -646,7 +777,7 @@ impl ContourExtractor {
                     let perimeter: f64 = (0..kept.len())
                         .map(|i| {
                             let (a, b) = (kept[i], kept[(i + kept.len() - 1) % kept.len()]);
-                            (a[0] - b[0]).hypot(a[1] - b[1])
+                            ((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1])).sqrt()
                         })
                         .sum();
                     let count = ((perimeter / spacing).round() as usize).max(8);
@@ -657,13 +788,8 @@ impl ContourExtractor {
                 }
                 for _ in 0..2 {
                     for (p, &u) in points.iter_mut().zip(&usable) {
-                        let n = field.normal(*p, [0.0, 0.0], floor);
-                        if !u || n[0].hypot(n[1]) <= 0.5 {
-                            continue;
-                        }
-                        let t = field.integral_offset(*p, n, dark, bright);
-                        if t.abs() <= 0.5 {
-                            *p = [p[0] + t * n[0], p[1] + t * n[1]];
+                        if u {
+                            *p = field.integral_move(*p, floor, dark, bright);
                         }
                     }
                 }

@@ -50,31 +50,31 @@ pub fn blur_region<T: Sample>(
         return;
     }
     let r = kernel.len() / 2;
-    // Horizontal pass over the rows that the vertical pass reads.
+    // Horizontal pass over the rows that the vertical pass reads: each row copied
+    // with `r` replicated samples on either side, then one multiply-add pass per tap
+    // (the taps in the same order as a direct sum: the same result, vectorized).
     let ry0 = y0.saturating_sub(r);
     let ry1 = (y1 + r).min(h);
     let cw = x1 - x0;
     scratch.clear();
-    scratch.resize(cw * (ry1 - ry0), 0.0);
+    scratch.resize(cw * (ry1 - ry0) + cw + 2 * r, 0.0);
+    let (rows, pad) = scratch.split_at_mut(cw * (ry1 - ry0));
     for (k, y) in (ry0..ry1).enumerate() {
         let row = src.row(y);
-        let out = &mut scratch[k * cw..(k + 1) * cw];
-        for (o, x) in out.iter_mut().zip(x0..x1) {
-            let mut acc = 0.0f32;
-            if x >= r && x + r < w {
-                let window = &row[x - r..=x + r];
-                for (g, v) in kernel.iter().zip(window) {
-                    acc += g * v.to_f32();
-                }
-            } else {
-                for (i, g) in kernel.iter().enumerate() {
-                    let xi = (x + i).saturating_sub(r).min(w - 1);
-                    acc += g * row[xi].to_f32();
-                }
+        for (i, p) in pad.iter_mut().enumerate() {
+            // sample x0 − r + i, replicated at the image border
+            let x = (x0 + i).saturating_sub(r).min(w - 1);
+            *p = row[x].to_f32();
+        }
+        let out = &mut rows[k * cw..(k + 1) * cw];
+        out.iter_mut().for_each(|v| *v = 0.0);
+        for (i, g) in kernel.iter().enumerate() {
+            for (o, v) in out.iter_mut().zip(&pad[i..i + cw]) {
+                *o += g * v;
             }
-            *o = acc;
         }
     }
+    let scratch: &[f32] = rows;
     // Vertical pass, rows clamped into ry0..ry1 (= replicated borders).
     for y in y0..y1 {
         let out = &mut dst[y * w + x0..y * w + x1];

@@ -145,7 +145,9 @@ impl LevelEstimator {
             for v in image.row(y) {
                 let v = f64::from(v.to_f32());
                 let b = if grey {
-                    v.round_ties_even().clamp(0.0, 255.0) as usize
+                    // round half to even by the 2⁵² trick (no library call): v in [−0.5, 255.5)
+                    const MAGIC: f64 = 4_503_599_627_370_496.0;
+                    (((v.max(0.0) + MAGIC) - MAGIC) as usize).min(255)
                 } else {
                     (((v - min) * bin_scale) as usize).min(255)
                 };
@@ -157,16 +159,17 @@ impl LevelEstimator {
         self.counts.clear();
         self.counts.resize(FINE_BINS, 0);
         let width = (max - min) / FINE_BINS as f64;
+        let per_level = FINE_BINS as f64 / (max - min);
         for y in 0..image.height() {
             for v in image.row(y) {
-                let b = (((f64::from(v.to_f32()) - min) / width) as usize).min(FINE_BINS - 1);
+                let b = (((f64::from(v.to_f32()) - min) * per_level) as usize).min(FINE_BINS - 1);
                 self.counts[b] += 1;
             }
         }
         let cut = if split < min {
             0
         } else {
-            ((((split - min) / width).floor() as usize) + 1).min(FINE_BINS)
+            ((((split - min) * per_level).floor() as usize) + 1).min(FINE_BINS)
         };
         let dark = median_fine(&self.counts, 0, cut, min, width);
         let bright = median_fine(&self.counts, cut, FINE_BINS, min, width);
@@ -182,10 +185,31 @@ impl LevelEstimator {
     ) -> Result<Levels, ImageError> {
         self.counts.clear();
         self.counts.resize(T::LEVELS, 0);
-        for y in 0..image.height() {
-            for v in image.row(y) {
-                if let Some(c) = self.counts.get_mut(v.index()) {
-                    *c += 1;
+        if T::LEVELS <= 256 {
+            // four interleaved histograms: no store-to-load stall on runs of one value
+            let mut part = [[0u32; 256]; 4];
+            for y in 0..image.height() {
+                let row = image.row(y);
+                let mut quads = row.chunks_exact(4);
+                for q in &mut quads {
+                    part[0][q[0].index() & 255] += 1;
+                    part[1][q[1].index() & 255] += 1;
+                    part[2][q[2].index() & 255] += 1;
+                    part[3][q[3].index() & 255] += 1;
+                }
+                for v in quads.remainder() {
+                    part[0][v.index() & 255] += 1;
+                }
+            }
+            for (b, c) in self.counts.iter_mut().enumerate() {
+                *c = part[0][b] + part[1][b] + part[2][b] + part[3][b];
+            }
+        } else {
+            for y in 0..image.height() {
+                for v in image.row(y) {
+                    if let Some(c) = self.counts.get_mut(v.index()) {
+                        *c += 1;
+                    }
                 }
             }
         }

@@ -209,14 +209,16 @@ impl Renderer {
         // The grey image before noise, in `self.coverage` (in place).
         let grey = |c: f32| bg + scale * c;
         let mut field = std::mem::take(&mut self.coverage);
+        // `active`: the pixels that can differ from the background.
+        let mut active = touched;
         match touched {
             Some([x0, y0, x1, y1]) => {
+                for v in field.iter_mut() {
+                    *v = grey(*v);
+                }
                 if options.blur_sigma > 0.0 {
                     let kernel = gaussian_kernel(options.blur_sigma, "blur_sigma")?;
                     let r = kernel.len() / 2;
-                    for v in field.iter_mut() {
-                        *v = grey(*v);
-                    }
                     // Outside the polygons' box grown by the kernel radius the blurred
                     // image is the background: blur only the grown box.
                     let rect = [
@@ -230,26 +232,31 @@ impl Renderer {
                     let view = ImageView::contiguous(&field, width, height)?;
                     blur_region(view, &kernel, rect, &mut self.scratch, &mut self.blurred);
                     std::mem::swap(&mut field, &mut self.blurred);
-                } else {
-                    for v in field.iter_mut() {
-                        *v = grey(*v);
-                    }
+                    active = Some(rect);
                 }
             }
             None => field.iter_mut().for_each(|v| *v = bg),
         }
-        match noise {
-            Some(noise) if noise.sigma > 0.0 => {
+        match (noise, active) {
+            (Some(noise), _) if noise.sigma > 0.0 => {
                 let s = noise.sigma as f32;
                 for ((o, v), d) in out.iter_mut().zip(&field).zip(noise.draws) {
                     *o = to_u8(*v + s * d);
                 }
             }
-            _ => {
-                for (o, v) in out.iter_mut().zip(&field) {
-                    *o = to_u8(*v);
+            (_, Some([x0, y0, x1, y1])) => {
+                out.fill(to_u8(bg));
+                for y in y0..y1 {
+                    let row = y * width;
+                    for (o, v) in out[row + x0..row + x1]
+                        .iter_mut()
+                        .zip(&field[row + x0..row + x1])
+                    {
+                        *o = to_u8(*v);
+                    }
                 }
             }
+            (_, None) => out.fill(to_u8(bg)),
         }
         self.coverage = field;
         Ok(())
@@ -429,16 +436,18 @@ fn line(acc: &mut [f64], cw: usize, rows: usize, a: (f64, f64), b: (f64, f64)) {
 }
 
 /// Rounds half to even and clips to `0..=255` (NaN: 0).
+///
+/// `(c + 2²³) − 2²³` rounds `c ∈ [0, 2²³)` to the nearest integer, ties to even, in
+/// the default rounding mode: the same as `round_ties_even` after the clip, without
+/// the library call that `round_ties_even` is on x86-64 without SSE4.1.
+/// The low byte of `c + 2²³`'s bits is then the integer (the spacing of floats in
+/// `[2²³, 2²⁴)` is 1): no float-to-integer conversion, so the loop vectorizes.
 #[inline(always)]
+#[allow(clippy::manual_clamp)] // `clamp` keeps NaN; `max` maps it to 0
 fn to_u8(v: f32) -> u8 {
-    let r = v.round_ties_even();
-    if r >= 255.0 {
-        255
-    } else if r > 0.0 {
-        r as u8
-    } else {
-        0
-    }
+    const MAGIC: f32 = 8_388_608.0; // 2²³
+    let c = v.max(0.0).min(255.0); // NaN → 0 (`max` ignores NaN)
+    ((c + MAGIC).to_bits() & 0xff) as u8
 }
 
 /// [`Renderer::render`] with a fresh renderer, into a new buffer.
