@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import platform
 import time
+from functools import partial
 from typing import Any, Callable
 
 import fsvs
@@ -51,6 +52,32 @@ def timed(f: Callable[[], Any], repeats: int) -> tuple[float, float]:
     return float(np.median(samples)) / 1e6, float(np.percentile(samples, 99)) / 1e6
 
 
+def measure(
+    image: np.ndarray, desired_image: np.ndarray, camera: Any, n: int, repeats: int
+) -> dict[str, tuple[float, float]]:
+    """The stage timings of one image size and N (every closure bound to its arguments)."""
+    desired = imaging.extract_contour(desired_image, camera, n)
+    law = fsvs.CorrespondenceFreeIBVS(desired, 0.43)
+    reg = fsvs.ContourRegistration(desired)
+    current = imaging.extract_contour(image, camera, n)
+
+    def frame() -> Any:
+        return law.velocity(imaging.extract_contour(image, camera, n))
+
+    def frame_reg() -> Any:
+        c = imaging.extract_contour(image, camera, n)
+        reg.register(c)
+        return law.velocity(c)
+
+    return {
+        "extract": timed(lambda: imaging.extract_contour(image, camera, n), repeats),
+        "register": timed(lambda: reg.register(current), repeats),
+        "law": timed(lambda: law.velocity(current), repeats),
+        "frame": timed(frame, repeats),
+        "frame+reg": timed(frame_reg, repeats),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=200)
@@ -63,33 +90,12 @@ def main() -> None:
     for w, h in SIZES:
         f = 800.0 * w / 640.0
         camera = (fsvs.CameraIntrinsics(f, f, w / 2.0, h / 2.0), w, h)
-        render = timed(lambda: imaging.render_target(current_pose, contour, camera), args.repeats)
         image = imaging.render_target(current_pose, contour, camera)
         desired_image = imaging.render_target(desired_pose, contour, camera)
+        render = timed(partial(imaging.render_target, current_pose, contour, camera), args.repeats)
         for n in POINTS:
-            desired = imaging.extract_contour(desired_image, camera, n)
-            law = fsvs.CorrespondenceFreeIBVS(desired, 0.43)
-            reg = fsvs.ContourRegistration(desired)
-            current = imaging.extract_contour(image, camera, n)
-
-            def frame() -> Any:
-                return law.velocity(imaging.extract_contour(image, camera, n))
-
-            def frame_reg() -> Any:
-                c = imaging.extract_contour(image, camera, n)
-                reg.register(c)
-                return law.velocity(c)
-
-            row = {
-                "size": f"{w}x{h}",
-                "n": n,
-                "render": render,
-                "extract": timed(lambda: imaging.extract_contour(image, camera, n), args.repeats),
-                "register": timed(lambda: reg.register(current), args.repeats),
-                "law": timed(lambda: law.velocity(current), args.repeats),
-                "frame": timed(frame, args.repeats),
-                "frame+reg": timed(frame_reg, args.repeats),
-            }
+            row: dict[str, Any] = {"size": f"{w}x{h}", "n": n, "render": render}
+            row.update(measure(image, desired_image, camera, n, args.repeats))
             rows.append(row)
             if not args.markdown:
                 cells = ", ".join(
