@@ -109,7 +109,7 @@ fn bench_extract(cr: &mut Criterion) {
     let mut g = cr.benchmark_group("extract");
     for &(w, h) in &IMAGES {
         let Some(cam) = camera(w, h) else { continue };
-        let Some((pixels, desired, depths)) = views(&cam) else {
+        let Some((pixels, desired, _)) = views(&cam) else {
             continue;
         };
         let id = format!("{w}x{h}");
@@ -137,17 +137,10 @@ fn bench_extract(cr: &mut Criterion) {
             let Some(d) = ok(contour::resample(&desired, n), "desired") else {
                 continue;
             };
-            let Some(z) = ok(
-                contour::resample(&depths.iter().map(|&v| [v, 0.0]).collect::<Vec<_>>(), n),
-                "depths",
-            ) else {
-                continue;
-            };
-            let z: Vec<f64> = z.iter().map(|p| p[0]).collect();
             let Some(mut law) = ok(
                 CorrespondenceFreeIbvs::new(
                     &d,
-                    Depths::PerPoint(z),
+                    Depths::Uniform(0.43),
                     0.5,
                     ShiftMethod::Affine,
                     InteractionMode::Desired,
