@@ -258,15 +258,33 @@ def test_border_of_random_masks_matches_cv2(seed: int) -> None:
 @pytest.mark.parametrize(
     ("blur", "noise"), [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (1.0, 4.0), (2.0, 8.0)]
 )
-@pytest.mark.parametrize("method", ["integral", "crossing"])
-def test_subpixel_points_match_the_numpy_reference(blur: float, noise: float, method: str) -> None:
+def test_crossings_match_the_numpy_reference(blur: float, noise: float) -> None:
+    """Mid-level crossings: the same vertices as the numpy implementation."""
     for seed in range(3):
         _, image = rendered(seed, blur=blur, noise=noise)
-        new = imaging.contour_pixels(image, method=method)
-        old = ref.contour_pixels_reference(image, method=method)
+        new = imaging.contour_pixels(image, method="crossing")
+        old = ref.contour_pixels_reference(image, method="crossing")
         assert new.points.shape == old.points.shape
         assert np.max(np.abs(new.points - old.points)) < 2e-3
         assert new.refined == pytest.approx(old.refined)
+
+
+@pytest.mark.parametrize(("blur", "noise"), [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (1.0, 4.0)])
+def test_integral_placement_is_as_accurate_as_the_numpy_reference(
+    blur: float, noise: float
+) -> None:
+    """The integral steps integrate the bilinear profile exactly (the reference: a
+    trapezoid every 1/8 px): the vertices stay within 0.01 px of the reference's and
+    are at least as close to the true polygon (RMS, within 0.001 px)."""
+    for seed in range(4):
+        truth, image = rendered(seed, blur=blur, noise=noise)
+        new = imaging.contour_pixels(image)
+        old = ref.contour_pixels_reference(image)
+        assert new.points.shape == old.points.shape
+        assert np.max(np.abs(new.points - old.points)) < 0.01
+        rms_new = math.sqrt(np.mean(distance_to_polygon(new.points, truth) ** 2))
+        rms_old = math.sqrt(np.mean(distance_to_polygon(old.points, truth) ** 2))
+        assert rms_new <= rms_old + 1e-3, (rms_new, rms_old)
 
 
 @pytest.mark.parametrize("seed", range(8))

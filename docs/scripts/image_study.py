@@ -50,7 +50,7 @@ def run_one(
     if noise > 0.0:
         data["noise"] = {"pixel_sigma": noise}
     if features == "image":
-        data["image"] = {"blur_sigma": blur, "smooth_sigma": smooth, "supersample": 8}
+        data["image"] = {"blur_sigma": blur, "smooth_sigma": smooth}
     started = time.perf_counter()
     result = simulate(scenario_from_dict(data))
     # with noise the pose keeps moving: also report the median over the last 100 samples
@@ -109,34 +109,28 @@ def accuracy() -> None:
         "fronto-parallel": [0.003, 0.002, 1.0, 0, 0, 0],
         "tilted": [0.05, -0.03, 0.9, 20, -15, 30],
     }
-    print("| target | view | supersample | blur σ | RMS (px) | mean (px) | max (px) |")
-    print("|---|---|---|---|---|---|---|")
+    print("| target | view | blur σ | RMS (px) | mean (px) | max (px) |")
+    print("|---|---|---|---|---|---|")
     for shape, extra in (("blob", {"seed": 3}), ("circle", {}), ("rectangle", {})):
         contour = targets.make_target(Target(shape=shape, n_points=100, size=0.08, **extra))
         for view, vector in poses.items():
             cMo = fsvs.pose_to_matrix(np.array(vector, dtype=np.float64))
             truth, _ = imaging.project_pixels(cMo, contour, intrinsics)
-            for supersample in (4, 8):
-                for blur in (0.0, 1.0, 2.0):
-                    image = imaging.render_target(
-                        cMo, contour, cam, supersample=supersample, blur_sigma=blur
-                    )
-                    d = _signed_distance(imaging.contour_pixels(image).points, truth)
-                    rms, mean, worst = np.sqrt(np.mean(d**2)), np.mean(d), np.max(np.abs(d))
-                    print(
-                        f"| {shape} | {view} | {supersample} | {blur:g} | "
-                        f"{rms:.3f} | {mean:+.3f} | {worst:.3f} |"
-                    )
+            for blur in (0.0, 1.0, 2.0):
+                image = imaging.render_target(cMo, contour, cam, blur_sigma=blur)
+                d = _signed_distance(imaging.contour_pixels(image).points, truth)
+                rms, mean, worst = np.sqrt(np.mean(d**2)), np.mean(d), np.max(np.abs(d))
+                print(f"| {shape} | {view} | {blur:g} | {rms:.3f} | {mean:+.3f} | {worst:.3f} |")
     # jitter: 41 renders while the target moves 2 mm (1.6 px) sideways
     contour = targets.make_target(Target(shape="blob", n_points=100, size=0.08, seed=3))
     print()
-    print("| supersample | jitter of the 100 samples (px RMS) |")
+    print("| render | jitter of the 100 samples (px RMS) |")
     print("|---|---|")
-    for supersample in (2, 4, 8, 16):
+    for blur in (0.0, 1.0):
         rows = []
         for dx in np.linspace(0.0, 0.002, 41):
             cMo = fsvs.pose_to_matrix(np.array([dx, 0.001, 1.0, 3.0, 2.0, 5.0]))
-            image = imaging.render_target(cMo, contour, cam, supersample=supersample)
+            image = imaging.render_target(cMo, contour, cam, blur_sigma=blur)
             found = imaging.contour_pixels(image)
             points, _ = fsvs.project_points(cMo, np.column_stack([contour, np.zeros(100)]))
             normalized = np.asarray(intrinsics.pixels_to_normalized(found.points))
@@ -145,7 +139,8 @@ def accuracy() -> None:
         basis = np.column_stack([np.ones(41), x, x**2])
         flat = np.array(rows)
         coef, *_ = np.linalg.lstsq(basis, flat, rcond=None)
-        print(f"| {supersample} | {np.sqrt(np.mean((flat - basis @ coef) ** 2)) * 800:.4f} |")
+        jitter = np.sqrt(np.mean((flat - basis @ coef) ** 2)) * 800
+        print(f"| blur {blur:g} px | {jitter:.4f} |")
     # noise: per-sample error of the extracted contour against the noise-free one
     print()
     print("| blur σ | noise (px) | grey levels | normal error (px RMS) | 2-D error (px RMS) |")

@@ -209,8 +209,9 @@ class ImageSpec:
 
     ``blur_sigma``: Gaussian blur of the render (pixels); ``noise``: Gaussian image
     noise (grey levels; ``[noise] pixel_sigma`` is the alternative, converted with
-    :func:`fsvs.imaging.grey_noise_for_pixel_sigma`); ``supersample``: anti-aliasing
-    factor; ``foreground`` / ``background``: grey levels of the target and the rest
+    :func:`fsvs.imaging.grey_noise_for_pixel_sigma`); ``supersample``: no effect (the
+    rendering computes the exact area coverage; accepted for older files);
+    ``foreground`` / ``background``: grey levels of the target and the rest
     (0..255); ``smooth_sigma``: Gaussian pre-smoothing of the extraction (pixels);
     ``error``: ``"normal"`` (the correspondence-free law servoes the error along the
     contour normals, :class:`fsvs.imaging.NormalContourIBVS`) or ``"points"``

@@ -17,7 +17,8 @@
 //!    first estimate). With [`Refinement::Integral`] the crossings are re-sampled
 //!    every `spacing` pixels by arc length and two steps then place each vertex at
 //!    `t_e = ∫_{−w}^{w} a(t) dt − w` along `g`, `a = (I − bright)/(dark − bright)`,
-//!    `w = 1.5` pixels (exact for a straight edge blurred by any symmetric kernel),
+//!    `w = 1.5` pixels (exact for a straight edge blurred by any symmetric kernel;
+//!    the integral of the bilinear image is computed exactly, cell by cell),
 //!    and a Gaussian of `contour_sigma` pixels along the contour (in the Fourier
 //!    domain, circular) removes the vertex-to-vertex ripple.
 //! 6. Orientation: positive shoelace area in pixel coordinates, first vertex kept.
@@ -384,24 +385,16 @@ impl<T: Sample> Field<'_, T> {
         best.map(|(_, offset)| offset)
     }
 
-    /// The integral-of-the-profile offset along the unit normal `n` (1.5 px, 1/8 px).
+    /// The integral-of-the-profile offset along the unit normal `n` ([`profile_offset`]),
+    /// replicated borders.
     fn integral_offset(&self, p: Point2, n: Point2, dark: f64, bright: f64) -> f64 {
-        const HALF: f64 = 1.5;
-        const STEP: f64 = 0.125;
-        let count = (2.0 * HALF / STEP).round() as usize + 1;
-        let scale = 1.0 / (dark - bright);
-        let a = |i: usize| {
-            let t = -HALF + i as f64 * STEP;
-            (self.sample(p[0] + t * n[0], p[1] + t * n[1]) - bright) * scale
-        };
-        let mut sum = 0.0;
-        let mut prev = a(0);
-        for i in 1..count {
-            let cur = a(i);
-            sum += 0.5 * (prev + cur);
-            prev = cur;
-        }
-        sum * STEP - HALF
+        let (w, h) = (self.w as i64 - 1, self.h as i64 - 1);
+        profile_offset(p, n, dark, bright, |i, j| {
+            let (x0, x1) = (i.clamp(0, w) as usize, (i + 1).clamp(0, w) as usize);
+            let (y0, y1) = (j.clamp(0, h) as usize, (j + 1).clamp(0, h) as usize);
+            let v = |x: usize, y: usize| f64::from(self.at(x, y));
+            [v(x0, y0), v(x1, y0), v(x0, y1), v(x1, y1)]
+        })
     }
 
     /// One integral step at `p`: the unit gradient `n` (none weaker than `floor`:
@@ -433,6 +426,80 @@ impl<T: Sample> Field<'_, T> {
     }
 }
 
+/// Half-width of the edge profile integrated by [`profile_offset`], pixels.
+const PROFILE_HALF: f64 = 1.5;
+
+/// The edge offset `t_e = ∫_{−w}^{w} a(t) dt − w` along the unit normal `n` from `p`,
+/// `a = (I − bright)/(dark − bright)`, `w` = [`PROFILE_HALF`], with `I` the bilinear
+/// interpolation of the image, integrated exactly: the segment is cut where it
+/// crosses a pixel row or column, and on each piece, inside one cell with corners
+/// `v00, v10, v01, v11` and local coordinates `fx, fy` linear in `t`,
+/// `∫ I dt = Δ·(A + B·fx_m + C·fy_m + D·(fx_m·fy_m + nx·ny·Δ²/12))` (`_m`: at the
+/// piece's middle, `A = v00`, `B = v10 − v00`, `C = v01 − v00`,
+/// `D = v11 − v10 − v01 + v00`). `cell(i, j)` gives the corners of the cell whose
+/// top-left pixel is `(i, j)`.
+#[inline]
+fn profile_offset(
+    p: Point2,
+    n: Point2,
+    dark: f64,
+    bright: f64,
+    cell: impl Fn(i64, i64) -> [f64; 4],
+) -> f64 {
+    const W: f64 = PROFILE_HALF;
+    // the cuts: the ends and every t where p + t·n crosses an integer coordinate
+    let mut cuts = [0.0f64; 10];
+    cuts[0] = -W;
+    let mut m = 1;
+    for axis in 0..2 {
+        let (pc, nc) = (p[axis], n[axis]);
+        if nc.abs() < 1e-12 {
+            continue;
+        }
+        let (lo, hi) = (pc - W * nc.abs(), pc + W * nc.abs());
+        let mut k = lo.floor() + 1.0;
+        while k < hi && m < cuts.len() - 1 {
+            cuts[m] = (k - pc) / nc;
+            m += 1;
+            k += 1.0;
+        }
+    }
+    cuts[m] = W;
+    m += 1;
+    let cuts = &mut cuts[..m];
+    // insertion sort (at most 10 values)
+    for a in 1..cuts.len() {
+        let mut b = a;
+        while b > 0 && cuts[b - 1] > cuts[b] {
+            cuts.swap(b - 1, b);
+            b -= 1;
+        }
+    }
+    let mut total = 0.0;
+    for k in 0..cuts.len() - 1 {
+        let (t0, t1) = (cuts[k], cuts[k + 1]);
+        let d = t1 - t0;
+        if !(d > 0.0) {
+            continue;
+        }
+        let tm = 0.5 * (t0 + t1);
+        let (qx, qy) = (p[0] + tm * n[0], p[1] + tm * n[1]);
+        let floor = |v: f64| {
+            if (0.0..1e15).contains(&v) {
+                (v as i64) as f64
+            } else {
+                v.floor()
+            }
+        };
+        let (xf, yf) = (floor(qx), floor(qy));
+        let (fx, fy) = (qx - xf, qy - yf);
+        let [v00, v10, v01, v11] = cell(xf as i64, yf as i64);
+        let (b, c, e) = (v10 - v00, v01 - v00, v11 - v10 - v01 + v00);
+        total += d * (v00 + b * fx + c * fy + e * (fx * fy + n[0] * n[1] * d * d / 12.0));
+    }
+    (total - 2.0 * W * bright) / (dark - bright) - W
+}
+
 /// `g/|g|`, or `fallback` where `|g| < floor`.
 #[inline]
 fn unit(g: [f64; 2], floor: f64, fallback: Point2) -> Point2 {
@@ -447,7 +514,7 @@ fn unit(g: [f64; 2], floor: f64, fallback: Point2) -> Point2 {
 
 /// The 6×6 pixels `⌊p⌋ − 2 … ⌊p⌋ + 3` (both axes) as `f64`: everything an integral
 /// step at `p` reads (the Scharr stencils of the gradient's four pixels and the
-/// bilinear samples within 1.5 pixels of `p`).
+/// cells within 1.5 pixels of `p`).
 struct Patch {
     ox: usize,
     oy: usize,
@@ -508,37 +575,14 @@ impl Patch {
         g
     }
 
-    /// [`Field::sample`] at `(x, y)` within 1.5 pixels of the patch's centre point.
-    #[inline(always)]
-    fn sample(&self, x: f64, y: f64) -> f64 {
-        let (x0, y0) = (x as usize, y as usize);
-        let (fx, fy) = (x - x0 as f64, y - y0 as f64);
-        let (c, r) = (x0 - self.ox, y0 - self.oy);
-        let (a, b) = (&self.v[r], &self.v[r + 1]);
-        let top = a[c] * (1.0 - fx) + a[c + 1] * fx;
-        let bottom = b[c] * (1.0 - fx) + b[c + 1] * fx;
-        top * (1.0 - fy) + bottom * fy
-    }
-
     /// [`Field::integral_offset`] from the patch.
     #[inline]
     fn integral_offset(&self, p: Point2, n: Point2, dark: f64, bright: f64) -> f64 {
-        const HALF: f64 = 1.5;
-        const STEP: f64 = 0.125;
-        const COUNT: usize = 25; // (2·HALF/STEP) + 1
-        let scale = 1.0 / (dark - bright);
-        let a = |i: usize| {
-            let t = -HALF + i as f64 * STEP;
-            (self.sample(p[0] + t * n[0], p[1] + t * n[1]) - bright) * scale
-        };
-        let mut sum = 0.0;
-        let mut prev = a(0);
-        for i in 1..COUNT {
-            let cur = a(i);
-            sum += 0.5 * (prev + cur);
-            prev = cur;
-        }
-        sum * STEP - HALF
+        profile_offset(p, n, dark, bright, |i, j| {
+            let (c, r) = ((i - self.ox as i64) as usize, (j - self.oy as i64) as usize);
+            let (a, b) = (&self.v[r], &self.v[r + 1]);
+            [a[c], a[c + 1], b[c], b[c + 1]]
+        })
     }
 }
 
