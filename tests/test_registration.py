@@ -387,7 +387,7 @@ def test_projected_outlines_with_different_sample_counts() -> None:
 # 2. rendered images
 
 
-#: render settings: the package defaults (sharp: supersample 8, no blur, no noise), a
+#: render settings: the package defaults (sharp: exact coverage, no blur, no noise), a
 #: 1 px Gaussian blur, and the blur with 0.5 px-equivalent grey-level noise
 #: (``grey_noise_for_pixel_sigma``: 28.7 grey levels at blur 1 px; without blur 0.5 px
 #: would be 75 grey levels, half the contrast)
@@ -587,9 +587,9 @@ def test_contour_pose_is_exact_on_projected_points() -> None:
     strict=True,
     reason="open (registration from images): the pose of a 16 cm target at 1 m from "
     "extracted contours is ill-conditioned (about 100 mm of pose error per pixel of "
-    "transfer error); with the cubic point-to-curve residual the transfer error of "
-    "sharp renders is 0.01-0.14 px, which leaves a median of 1.6 mm / 0.09 deg and a "
-    "maximum of 28 mm / 1.4 deg over 174 views (1 mm / 0.1 deg required). The pose "
+    "transfer error); on the core's exact-coverage renders the median is 0.70 mm / "
+    "0.039 deg (1.6 mm / 0.09 deg with the supersampled renderer) but the maximum is "
+    "29 mm / 1.5 deg over 174 views (1 mm / 0.1 deg required). The pose "
     "from projected points is exact (test_contour_pose_is_exact_on_projected_points); "
     "the floor is the extraction's sub-pixel error",
 )

@@ -310,13 +310,7 @@ impl<T: Sample> Field<'_, T> {
             self.scharr(x0, y1),
             self.scharr(x1, y1),
         );
-        let mut g = [0.0; 2];
-        for k in 0..2 {
-            let top = a[k] * (1.0 - fx) + b[k] * fx;
-            let bottom = c[k] * (1.0 - fx) + d[k] * fx;
-            g[k] = top * (1.0 - fy) + bottom * fy;
-        }
-        g
+        bilinear_gradient([a, b, c, d], fx, fy)
     }
 
     /// The unit gradient at `p`, or `fallback` where it is weaker than `floor`.
@@ -500,6 +494,20 @@ fn profile_offset(
     (total - 2.0 * W * bright) / (dark - bright) - W
 }
 
+/// The bilinear interpolation at `(fx, fy)` of the gradients at the four pixels
+/// `[(x0, y0), (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)]`.
+#[inline(always)]
+fn bilinear_gradient(g: [[f64; 2]; 4], fx: f64, fy: f64) -> [f64; 2] {
+    let [a, b, c, d] = g;
+    let mut out = [0.0; 2];
+    for k in 0..2 {
+        let top = a[k] * (1.0 - fx) + b[k] * fx;
+        let bottom = c[k] * (1.0 - fx) + d[k] * fx;
+        out[k] = top * (1.0 - fy) + bottom * fy;
+    }
+    out
+}
+
 /// `g/|g|`, or `fallback` where `|g| < floor`.
 #[inline]
 fn unit(g: [f64; 2], floor: f64, fallback: Point2) -> Point2 {
@@ -566,13 +574,7 @@ impl Patch {
             self.scharr(x0, y0 + 1),
             self.scharr(x0 + 1, y0 + 1),
         );
-        let mut g = [0.0; 2];
-        for k in 0..2 {
-            let top = a[k] * (1.0 - fx) + b[k] * fx;
-            let bottom = c[k] * (1.0 - fx) + d[k] * fx;
-            g[k] = top * (1.0 - fy) + bottom * fy;
-        }
-        g
+        bilinear_gradient([a, b, c, d], fx, fy)
     }
 
     /// [`Field::integral_offset`] from the patch.
@@ -904,4 +906,145 @@ pub fn extract_outline<T: Sample>(
     options: &ExtractOptions,
 ) -> Result<Outline, ImageError> {
     ContourExtractor::new().extract(image, options)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // a failed expectation fails the test
+mod tests {
+    use super::*;
+    use crate::image::render::{render_polygons, RenderOptions};
+
+    fn blob(cx: f64, cy: f64, r: f64, n: usize) -> Vec<Point2> {
+        (0..n)
+            .map(|i| {
+                let t = std::f64::consts::TAU * i as f64 / n as f64;
+                let rr = r * (1.0 + 0.15 * (2.0 * t + 0.3).cos() + 0.08 * (3.0 * t).sin());
+                [cx + rr * t.cos(), cy + rr * t.sin()]
+            })
+            .collect()
+    }
+
+    fn distance_to(poly: &[Point2], q: Point2) -> f64 {
+        (0..poly.len())
+            .map(|i| {
+                let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+                let ab = [b[0] - a[0], b[1] - a[1]];
+                let t = (((q[0] - a[0]) * ab[0] + (q[1] - a[1]) * ab[1])
+                    / (ab[0] * ab[0] + ab[1] * ab[1]))
+                    .clamp(0.0, 1.0);
+                (a[0] + t * ab[0] - q[0]).hypot(a[1] + t * ab[1] - q[1])
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn sharp_renders_are_extracted_within_three_hundredths_of_a_pixel() {
+        let (w, h) = (320, 240);
+        for (k, &(cx, cy)) in [(160.3, 120.7), (151.9, 117.2), (170.05, 125.5)]
+            .iter()
+            .enumerate()
+        {
+            let poly = blob(cx, cy, 70.0 + 5.0 * k as f64, 500);
+            let image = render_polygons(&[&poly], w, h, &RenderOptions::default(), None).unwrap();
+            let view = ImageView::contiguous(&image, w, h).unwrap();
+            let out = extract_outline(view, &ExtractOptions::default()).unwrap();
+            assert!(out.dark_target && (out.dark, out.bright) == (50.0, 200.0));
+            let rms = (out
+                .points
+                .iter()
+                .map(|&q| distance_to(&poly, q).powi(2))
+                .sum::<f64>()
+                / out.points.len() as f64)
+                .sqrt();
+            assert!(rms <= 0.03, "view {k}: {rms} px RMS");
+            assert!(contour::validate(&out.points, "p").unwrap() > 0.0);
+            // uint16 with the same levels scaled gives the same vertices
+            let wide: Vec<u16> = image.iter().map(|&v| u16::from(v) * 257).collect();
+            let view16 = ImageView::contiguous(&wide, w, h).unwrap();
+            let out16 = extract_outline(view16, &ExtractOptions::default()).unwrap();
+            assert_eq!(out16.points.len(), out.points.len());
+            for (a, b) in out16.points.iter().zip(&out.points) {
+                assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn the_profile_integral_of_a_straight_edge_is_its_offset() {
+        // a = 1 left of the edge x = e, 0 right of it, box-filtered by the pixels: the
+        // linear interpolation of the pixel values integrates to the step's integral
+        // wherever the window [p − 1.5, p + 1.5] holds the whole transition (edges
+        // e in [p − 0.8, p + 0.1] for p = 10.4: pixels 9..11)
+        for &e in &[9.6, 10.0, 10.25, 10.5] {
+            let cell = |i: i64, _j: i64| {
+                // box-filtered edge: the pixel value is the covered fraction
+                let v = |x: i64| {
+                    let lo = x as f64 - 0.5;
+                    (e - lo).clamp(0.0, 1.0)
+                };
+                [v(i), v(i + 1), v(i), v(i + 1)]
+            };
+            let p = [10.4, 5.3];
+            let t = profile_offset(p, [1.0, 0.0], 1.0, 0.0, cell);
+            // the bilinear interpolation of a box-filtered step integrates to the step
+            assert!((p[0] + t - e).abs() < 1e-12, "edge {e}: {}", p[0] + t);
+        }
+    }
+
+    #[test]
+    fn bad_images_are_the_documented_errors() {
+        let (w, h) = (80, 60);
+        let o = ExtractOptions::default();
+        let flat = vec![128u8; w * h];
+        let view = ImageView::contiguous(&flat, w, h).unwrap();
+        assert!(matches!(
+            extract_outline(view, &o),
+            Err(ImageError::NoContour(_))
+        ));
+        let a = blob(20.0, 30.0, 12.0, 200);
+        let b: Vec<Point2> = a.iter().map(|p| [p[0] + 40.0, p[1]]).collect();
+        let two = render_polygons(&[&a, &b], w, h, &RenderOptions::default(), None).unwrap();
+        let view = ImageView::contiguous(&two, w, h).unwrap();
+        assert!(matches!(
+            extract_outline(view, &o),
+            Err(ImageError::Ambiguous(_))
+        ));
+        let cut = render_polygons(
+            &[&blob(5.0, 30.0, 12.0, 200)],
+            w,
+            h,
+            &RenderOptions::default(),
+            None,
+        )
+        .unwrap();
+        let view = ImageView::contiguous(&cut, w, h).unwrap();
+        assert!(matches!(
+            extract_outline(view, &o),
+            Err(ImageError::BorderContact(_))
+        ));
+        let nan = vec![f32::NAN; w * h];
+        let view = ImageView::contiguous(&nan, w, h).unwrap();
+        assert!(matches!(
+            extract_outline(view, &o),
+            Err(ImageError::Invalid { .. })
+        ));
+        let tiny = vec![0u8; 4];
+        let view = ImageView::contiguous(&tiny, 2, 2).unwrap();
+        assert!(matches!(
+            extract_outline(view, &o),
+            Err(ImageError::Invalid { .. })
+        ));
+        let bad = ExtractOptions {
+            spacing: Some(0.0),
+            ..Default::default()
+        };
+        let view = ImageView::contiguous(&two, w, h).unwrap();
+        assert!(matches!(
+            extract_outline(view, &bad),
+            Err(ImageError::Invalid {
+                name: "spacing",
+                ..
+            })
+        ));
+    }
 }
