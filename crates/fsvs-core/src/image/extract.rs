@@ -441,34 +441,55 @@ fn profile_offset(
     cell: impl Fn(i64, i64) -> [f64; 4],
 ) -> f64 {
     const W: f64 = PROFILE_HALF;
-    // the cuts: the ends and every t where p + t·n crosses an integer coordinate
-    let mut cuts = [0.0f64; 10];
-    cuts[0] = -W;
-    let mut m = 1;
+    let floor = |v: f64| {
+        if (0.0..1e15).contains(&v) {
+            (v as i64) as f64
+        } else {
+            v.floor()
+        }
+    };
+    // The cuts of each axis, increasing in t: where p + t·n crosses an integer
+    // coordinate strictly inside (−W, W) (at most 3 per axis: the coordinate spans
+    // at most 2W = 3 pixels), then the two lists merged between the ends.
+    let mut axis_cuts = [[0.0f64; 4]; 2];
+    let mut counts = [0usize; 2];
     for axis in 0..2 {
         let (pc, nc) = (p[axis], n[axis]);
         if nc.abs() < 1e-12 {
             continue;
         }
+        let inv = 1.0 / nc;
         let (lo, hi) = (pc - W * nc.abs(), pc + W * nc.abs());
-        let mut k = lo.floor() + 1.0;
-        while k < hi && m < cuts.len() - 1 {
-            cuts[m] = (k - pc) / nc;
+        let mut k = floor(lo) + 1.0;
+        let list = &mut axis_cuts[axis];
+        let mut m = 0;
+        while k < hi && m < list.len() {
+            list[m] = (k - pc) * inv;
             m += 1;
             k += 1.0;
         }
+        if nc < 0.0 {
+            list[..m].reverse();
+        }
+        counts[axis] = m;
+    }
+    let mut cuts = [0.0f64; 10];
+    cuts[0] = -W;
+    let (mut m, mut a, mut b) = (1, 0, 0);
+    while a < counts[0] || b < counts[1] {
+        let take_x = b >= counts[1] || (a < counts[0] && axis_cuts[0][a] <= axis_cuts[1][b]);
+        cuts[m] = if take_x {
+            a += 1;
+            axis_cuts[0][a - 1]
+        } else {
+            b += 1;
+            axis_cuts[1][b - 1]
+        };
+        m += 1;
     }
     cuts[m] = W;
     m += 1;
-    let cuts = &mut cuts[..m];
-    // insertion sort (at most 10 values)
-    for a in 1..cuts.len() {
-        let mut b = a;
-        while b > 0 && cuts[b - 1] > cuts[b] {
-            cuts.swap(b - 1, b);
-            b -= 1;
-        }
-    }
+    let cuts = &cuts[..m];
     let mut total = 0.0;
     for k in 0..cuts.len() - 1 {
         let (t0, t1) = (cuts[k], cuts[k + 1]);
@@ -478,13 +499,6 @@ fn profile_offset(
         }
         let tm = 0.5 * (t0 + t1);
         let (qx, qy) = (p[0] + tm * n[0], p[1] + tm * n[1]);
-        let floor = |v: f64| {
-            if (0.0..1e15).contains(&v) {
-                (v as i64) as f64
-            } else {
-                v.floor()
-            }
-        };
         let (xf, yf) = (floor(qx), floor(qy));
         let (fx, fy) = (qx - xf, qy - yf);
         let [v00, v10, v01, v11] = cell(xf as i64, yf as i64);
@@ -657,7 +671,7 @@ impl ContourExtractor {
         let mut smoothed = std::mem::take(&mut self.smoothed);
         let result = if options.smooth_sigma > 0.0 {
             let kernel = gaussian_kernel(options.smooth_sigma, "smooth_sigma")?;
-            smoothed.clear();
+            // every sample is written by the blur: no need to clear
             smoothed.resize(w * h, 0.0);
             blur_region(
                 image,
@@ -988,6 +1002,52 @@ mod tests {
             let t = profile_offset(p, [1.0, 0.0], 1.0, 0.0, cell);
             // the bilinear interpolation of a box-filtered step integrates to the step
             assert!((p[0] + t - e).abs() < 1e-12, "edge {e}: {}", p[0] + t);
+        }
+    }
+
+    #[test]
+    fn the_profile_integral_matches_a_fine_trapezoid_of_the_bilinear_image() {
+        // a fixed pseudo-random 12x12 image, random points and directions
+        let value = |x: i64, y: i64| (((x * 7919 + y * 104729) % 97) as f64) * 2.0;
+        let cell = |i: i64, j: i64| {
+            [
+                value(i, j),
+                value(i + 1, j),
+                value(i, j + 1),
+                value(i + 1, j + 1),
+            ]
+        };
+        let bilinear = |x: f64, y: f64| {
+            let (i, j) = (x.floor(), y.floor());
+            let (fx, fy) = (x - i, y - j);
+            let [a, b, c, d] = cell(i as i64, j as i64);
+            (a * (1.0 - fx) + b * fx) * (1.0 - fy) + (c * (1.0 - fx) + d * fx) * fy
+        };
+        let mut state = 99u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..200 {
+            let p = [4.0 + 4.0 * next(), 4.0 + 4.0 * next()];
+            let angle = std::f64::consts::TAU * next();
+            let n = [angle.cos(), angle.sin()];
+            let (dark, bright) = (10.0, 190.0);
+            let exact = profile_offset(p, n, dark, bright, cell);
+            let steps = 20000;
+            let h = 2.0 * PROFILE_HALF / steps as f64;
+            let a = |k: usize| {
+                let t = -PROFILE_HALF + k as f64 * h;
+                (bilinear(p[0] + t * n[0], p[1] + t * n[1]) - bright) / (dark - bright)
+            };
+            let trapezoid: f64 =
+                (0..steps).map(|k| 0.5 * (a(k) + a(k + 1)) * h).sum::<f64>() - PROFILE_HALF;
+            assert!(
+                (exact - trapezoid).abs() < 1e-6,
+                "{p:?} {n:?}: {exact} vs {trapezoid}"
+            );
         }
     }
 

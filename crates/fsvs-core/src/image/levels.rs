@@ -125,22 +125,28 @@ impl LevelEstimator {
         if integer && T::LEVELS > 0 {
             return self.estimate_integer(image, level);
         }
+        // The samples are finite (checked by the caller): plain comparisons.
         let (mut min, mut max) = (f32::INFINITY, f32::NEG_INFINITY);
         for y in 0..image.height() {
             for v in image.row(y) {
                 let v = v.to_f32();
-                min = min.min(v);
-                max = max.max(v);
+                min = if v < min { v } else { min };
+                max = if v > max { v } else { max };
             }
         }
         if !(max > min) {
             return Err(uniform());
         }
         let (min, max) = (f64::from(min), f64::from(max));
-        // Otsu's histogram: rounded grey levels when they fit in 0..=255.
+        // One pass for both histograms: Otsu's (rounded grey levels when they fit in
+        // 0..=255, else 256 bins over [min, max]) and the fine one of the medians.
         let grey = min >= -0.5 && max < 255.5;
         let mut otsu = [0u64; 256];
         let bin_scale = 256.0 / (max - min);
+        self.counts.clear();
+        self.counts.resize(FINE_BINS, 0);
+        let width = (max - min) / FINE_BINS as f64;
+        let per_level = FINE_BINS as f64 / (max - min);
         for y in 0..image.height() {
             for v in image.row(y) {
                 let v = f64::from(v.to_f32());
@@ -152,20 +158,12 @@ impl LevelEstimator {
                     (((v - min) * bin_scale) as usize).min(255)
                 };
                 otsu[b] += 1;
+                let f = (((v - min) * per_level) as usize).min(FINE_BINS - 1);
+                self.counts[f] += 1;
             }
         }
         let split = split_level(&otsu, level, grey, min, bin_scale);
         // Medians of the two classes `v <= split` and `v > split`.
-        self.counts.clear();
-        self.counts.resize(FINE_BINS, 0);
-        let width = (max - min) / FINE_BINS as f64;
-        let per_level = FINE_BINS as f64 / (max - min);
-        for y in 0..image.height() {
-            for v in image.row(y) {
-                let b = (((f64::from(v.to_f32()) - min) * per_level) as usize).min(FINE_BINS - 1);
-                self.counts[b] += 1;
-            }
-        }
         let cut = if split < min {
             0
         } else {
