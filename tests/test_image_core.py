@@ -9,6 +9,7 @@ lens distortion, and the numpy/OpenCV implementation that the core replaced
 from __future__ import annotations
 
 import math
+import sys
 from typing import Any
 
 import fsvs
@@ -393,3 +394,20 @@ def test_distorted_render_is_undistorted_by_extract_contour() -> None:
     # without undistortion the contour is off by pixels: the distortion was rendered
     naive = imaging.extract_contour(image, pinhole, n_points=400)
     assert np.max(distance_to_polygon(naive, truth) * 800.0) > 2.0
+
+
+def test_simulated_images_need_no_opencv(monkeypatch: Any) -> None:
+    """features = "image" renders, extracts and normalizes in the core: it runs with
+    OpenCV unimportable, while reading an image file says what to install."""
+    from fsvs.scenario import builtin_scenario_path, read_scenario_dict, scenario_from_dict
+    from fsvs.simulator import simulate
+
+    monkeypatch.setitem(sys.modules, "cv2", None)  # import cv2 -> ImportError
+    data = read_scenario_dict(builtin_scenario_path("paper-fig5-correspondence-free"))
+    data["features"] = "image"
+    data["max_iterations"] = 5
+    result = simulate(scenario_from_dict(data))
+    assert result.status == "max_iterations" and result.iterations == 5
+    assert np.all(np.isfinite(result.velocities))
+    with pytest.raises(ImportError, match="opencv"):
+        imaging.read_image("missing.png")

@@ -753,7 +753,7 @@ class ImageSensor:
     """
 
     def __init__(self, scenario: Scenario) -> None:
-        require_cv2()
+        # Rendering, extraction and normalization run in the core: no OpenCV needed.
         from .scenario import ImageSpec
 
         spec = scenario.image if scenario.image is not None else ImageSpec()
