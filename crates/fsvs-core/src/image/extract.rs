@@ -292,14 +292,7 @@ impl<T: Sample> Field<'_, T> {
     /// The bilinear interpolation of the Scharr gradient at `p` (replicated borders).
     #[inline]
     fn gradient(&self, p: Point2) -> [f64; 2] {
-        let floor = |v: f64| {
-            if (0.0..1e15).contains(&v) {
-                (v as u64) as f64
-            } else {
-                v.floor()
-            }
-        };
-        let (xf, yf) = (floor(p[0]), floor(p[1]));
+        let (xf, yf) = (fast_floor(p[0]), fast_floor(p[1]));
         let (fx, fy) = (p[0] - xf, p[1] - yf);
         let cx = |i: f64| i.clamp(0.0, (self.w - 1) as f64) as usize;
         let cy = |i: f64| i.clamp(0.0, (self.h - 1) as f64) as usize;
@@ -320,63 +313,32 @@ impl<T: Sample> Field<'_, T> {
     }
 
     /// Offset `t` of the mid-level crossing nearest to 0 along `p + t·n`, `t` sampled
-    /// every `step` over `[−half, half]`; `None` without a crossing. Of two crossings
-    /// equally near, the one at negative `t`. The intervals are visited from the
-    /// middle outwards and each sample is read at most once.
-    fn crossing(&self, p: Point2, n: Point2, threshold: f64, half: f64, step: f64) -> Option<f64> {
-        const MAX: usize = 64;
-        let count = (2.0 * half / step).round() as usize + 1;
-        let t = |i: usize| -half + i as f64 * step;
-        let intervals = count - 1;
-        if intervals % 2 != 0 || count > MAX {
-            return self.crossing_scan(p, n, threshold, half, step);
-        }
-        let mut cache = [f64::NAN; MAX];
+    /// every [`CROSSING_STEP`] over `±steps` steps (at most [`MAX_CROSSING_STEPS`]);
+    /// `None` without a crossing. Of two crossings equally near, the one at negative
+    /// `t`. The intervals are visited from the middle outwards and each sample is
+    /// read at most once.
+    fn crossing(&self, p: Point2, n: Point2, threshold: f64, steps: usize) -> Option<f64> {
+        let steps = steps.min(MAX_CROSSING_STEPS);
+        let t = |i: usize| (i as f64 - steps as f64) * CROSSING_STEP;
+        let mut cache = [f64::NAN; 2 * MAX_CROSSING_STEPS + 1];
         let mut value = |i: usize| {
             if cache[i].is_nan() {
                 cache[i] = self.sample(p[0] + t(i) * n[0], p[1] + t(i) * n[1]) - threshold;
             }
             cache[i]
         };
-        let centre = intervals / 2;
-        for k in 0..centre {
-            for i in [centre - 1 - k, centre + k] {
+        // interval i joins samples i and i + 1; intervals steps − 1 and steps are the
+        // two nearest to 0
+        for k in 0..steps {
+            for i in [steps - 1 - k, steps + k] {
                 let (a, b) = (value(i), value(i + 1));
                 if a == 0.0 || a * b < 0.0 {
                     let frac = if a == b { 0.0 } else { a / (a - b) };
-                    return Some(t(i) + frac * step);
+                    return Some(t(i) + frac * CROSSING_STEP);
                 }
             }
         }
         None
-    }
-
-    /// [`Self::crossing`] by a scan of every interval (an odd number of intervals).
-    fn crossing_scan(
-        &self,
-        p: Point2,
-        n: Point2,
-        threshold: f64,
-        half: f64,
-        step: f64,
-    ) -> Option<f64> {
-        let count = (2.0 * half / step).round() as usize + 1;
-        let t = |i: usize| -half + i as f64 * step;
-        let value = |i: usize| self.sample(p[0] + t(i) * n[0], p[1] + t(i) * n[1]) - threshold;
-        let mut best: Option<(f64, f64)> = None; // (|mid|, offset)
-        let mut a = value(0);
-        for i in 0..count - 1 {
-            let b = value(i + 1);
-            if a == 0.0 || a * b < 0.0 {
-                let mid = (0.5 * (t(i) + t(i + 1))).abs();
-                if best.is_none_or(|(m, _)| mid < m) {
-                    let frac = if a == b { 0.0 } else { a / (a - b) };
-                    best = Some((mid, t(i) + frac * step));
-                }
-            }
-            a = b;
-        }
-        best.map(|(_, offset)| offset)
     }
 
     /// The integral-of-the-profile offset along the unit normal `n` ([`profile_offset`]),
@@ -396,21 +358,18 @@ impl<T: Sample> Field<'_, T> {
     /// `|t| ≤ 0.5`. Away from the image border the pixels around `p` are read once
     /// into a [`Patch`] (the same arithmetic, the same result).
     fn integral_move(&self, p: Point2, floor: f64, dark: f64, bright: f64) -> Point2 {
-        let (n, t) = match Patch::around(self, p) {
-            Some(patch) => {
-                let n = unit(patch.gradient(p), floor, [0.0, 0.0]);
-                if n[0] * n[0] + n[1] * n[1] <= 0.25 {
-                    return p;
-                }
-                (n, patch.integral_offset(p, n, dark, bright))
-            }
-            None => {
-                let n = self.normal(p, [0.0, 0.0], floor);
-                if n[0] * n[0] + n[1] * n[1] <= 0.25 {
-                    return p;
-                }
-                (n, self.integral_offset(p, n, dark, bright))
-            }
+        let patch = Patch::around(self, p);
+        let g = match &patch {
+            Some(patch) => patch.gradient(p),
+            None => self.gradient(p),
+        };
+        let n = unit(g, floor, [0.0, 0.0]);
+        if n[0] * n[0] + n[1] * n[1] <= 0.25 {
+            return p;
+        }
+        let t = match &patch {
+            Some(patch) => patch.integral_offset(p, n, dark, bright),
+            None => self.integral_offset(p, n, dark, bright),
         };
         if t.abs() <= 0.5 {
             [p[0] + t * n[0], p[1] + t * n[1]]
@@ -419,6 +378,23 @@ impl<T: Sample> Field<'_, T> {
         }
     }
 }
+
+/// `v.floor()`, by truncation for `0 ≤ v < 10¹⁵` (the usual case: no library call on
+/// x86-64 without SSE4.1).
+#[inline(always)]
+fn fast_floor(v: f64) -> f64 {
+    if (0.0..1e15).contains(&v) {
+        (v as u64) as f64
+    } else {
+        v.floor()
+    }
+}
+
+/// Sampling step of the mid-level profile of [`Field::crossing`], pixels.
+const CROSSING_STEP: f64 = 0.125;
+
+/// Most steps either side of [`Field::crossing`]'s profile (2.5 pixels).
+const MAX_CROSSING_STEPS: usize = 20;
 
 /// Half-width of the edge profile integrated by [`profile_offset`], pixels.
 const PROFILE_HALF: f64 = 1.5;
@@ -441,13 +417,6 @@ fn profile_offset(
     cell: impl Fn(i64, i64) -> [f64; 4],
 ) -> f64 {
     const W: f64 = PROFILE_HALF;
-    let floor = |v: f64| {
-        if (0.0..1e15).contains(&v) {
-            (v as i64) as f64
-        } else {
-            v.floor()
-        }
-    };
     // The cuts of each axis, increasing in t: where p + t·n crosses an integer
     // coordinate strictly inside (−W, W) (at most 3 per axis: the coordinate spans
     // at most 2W = 3 pixels), then the two lists merged between the ends.
@@ -460,7 +429,7 @@ fn profile_offset(
         }
         let inv = 1.0 / nc;
         let (lo, hi) = (pc - W * nc.abs(), pc + W * nc.abs());
-        let mut k = floor(lo) + 1.0;
+        let mut k = fast_floor(lo) + 1.0;
         let list = &mut axis_cuts[axis];
         let mut m = 0;
         while k < hi && m < list.len() {
@@ -499,7 +468,7 @@ fn profile_offset(
         }
         let tm = 0.5 * (t0 + t1);
         let (qx, qy) = (p[0] + tm * n[0], p[1] + tm * n[1]);
-        let (xf, yf) = (floor(qx), floor(qy));
+        let (xf, yf) = (fast_floor(qx), fast_floor(qy));
         let (fx, fy) = (qx - xf, qy - yf);
         let [v00, v10, v01, v11] = cell(xf as i64, yf as i64);
         let (b, c, e) = (v10 - v00, v01 - v00, v11 - v10 - v01 + v00);
@@ -710,9 +679,7 @@ impl ContourExtractor {
                     bright,
                 }
             }
-            None => self
-                .levels
-                .estimate(field.view, o.level, T::ALWAYS_FINITE)?,
+            None => self.levels.estimate(field.view, o.level)?,
         };
         if bright - dark < o.min_contrast {
             return Err(ImageError::NoContour(format!(
@@ -805,12 +772,12 @@ impl ContourExtractor {
             let mut ok = vec![false; points.len()];
             for (i, p) in points.iter_mut().enumerate() {
                 let n1 = field.normal(*p, fallback[i], floor);
-                let Some(t1) = field.crossing(*p, n1, threshold, 2.5, 0.125) else {
+                let Some(t1) = field.crossing(*p, n1, threshold, 20) else {
                     continue;
                 };
                 let first = [p[0] + t1 * n1[0], p[1] + t1 * n1[1]];
                 let n2 = field.normal(first, n1, floor);
-                match field.crossing(first, n2, threshold, 1.0, 0.125) {
+                match field.crossing(first, n2, threshold, 8) {
                     Some(t2) => {
                         *p = [first[0] + t2 * n2[0], first[1] + t2 * n2[1]];
                         ok[i] = true;

@@ -114,15 +114,15 @@ impl LevelEstimator {
     }
 
     /// Otsu's split and the class medians of `image` (`level`: the threshold to use
-    /// instead of the mid-level, also used as the split). Errors:
+    /// instead of the mid-level, also used as the split); exact medians for integer
+    /// sample types, the fine histogram for floats. Errors:
     /// [`ImageError::NoContour`] for an image with a single class (uniform).
     pub fn estimate<T: Sample>(
         &mut self,
         image: ImageView<'_, T>,
         level: Option<f64>,
-        integer: bool,
     ) -> Result<Levels, ImageError> {
-        if integer && T::LEVELS > 0 {
+        if T::LEVELS > 0 {
             return self.estimate_integer(image, level);
         }
         // The samples are finite (checked by the caller): plain comparisons.
@@ -333,7 +333,7 @@ mod tests {
                 })
                 .collect();
             let img = ImageView::contiguous(&data, w, h).unwrap();
-            let levels = LevelEstimator::new().estimate(img, None, true).unwrap();
+            let levels = LevelEstimator::new().estimate(img, None).unwrap();
             let t = otsu_brute(&data);
             let lo: Vec<f64> = data
                 .iter()
@@ -364,7 +364,7 @@ mod tests {
             })
             .collect();
         let img = ImageView::contiguous(&data, w, h).unwrap();
-        let l = LevelEstimator::new().estimate(img, None, false).unwrap();
+        let l = LevelEstimator::new().estimate(img, None).unwrap();
         let lo: Vec<f64> = data
             .iter()
             .filter(|&&v| v < 120.0)
@@ -380,7 +380,7 @@ mod tests {
         assert!((l.bright - median(hi)).abs() <= tol, "{l:?}");
         let wide: Vec<u16> = data.iter().map(|&v| (v * 200.0) as u16).collect();
         let img = ImageView::contiguous(&wide, w, h).unwrap();
-        let l = LevelEstimator::new().estimate(img, None, true).unwrap();
+        let l = LevelEstimator::new().estimate(img, None).unwrap();
         assert!(l.dark < 12000.0 && l.bright > 38000.0, "{l:?}");
     }
 
@@ -388,7 +388,7 @@ mod tests {
     fn a_uniform_image_has_no_contour() {
         let data = vec![7u8; 64];
         let img = ImageView::contiguous(&data, 8, 8).unwrap();
-        let err = LevelEstimator::new().estimate(img, None, true).unwrap_err();
+        let err = LevelEstimator::new().estimate(img, None).unwrap_err();
         assert!(matches!(err, ImageError::NoContour(_)));
     }
 }
