@@ -13,6 +13,7 @@ metres and degrees (theta-u).
 
 from ._fsvs import (
     IBVS,
+    MAX_RENDER_PIXELS,
     PBVS,
     AdaptiveGain,
     AmbiguousContourError,
@@ -81,6 +82,7 @@ from .simulator import SimulationResult, simulate
 
 __all__ = [
     "IBVS",
+    "MAX_RENDER_PIXELS",
     "PBVS",
     "AdaptiveGain",
     "AmbiguousContourError",

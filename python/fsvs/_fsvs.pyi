@@ -24,6 +24,7 @@ _C128 = npt.NDArray[np.complex128]
 _Depth = Union[float, npt.ArrayLike]
 
 __all__ = [
+    "MAX_RENDER_PIXELS",
     "AdaptiveGain",
     "AmbiguousContourError",
     "BorderContactError",
@@ -90,6 +91,8 @@ __all__ = [
 ]
 
 __version__: str
+#: The largest image :func:`render_polygons` renders (width * height, pixels).
+MAX_RENDER_PIXELS: int
 
 class FsvsError(ValueError):
     """Base class of every error raised by the core."""

@@ -45,6 +45,7 @@ import numpy.typing as npt
 
 from ._fsvs import (
     IBVS,
+    MAX_RENDER_PIXELS,
     AmbiguousContourError,
     BorderContactError,
     CameraIntrinsics,
@@ -317,10 +318,6 @@ def grey_noise_for_pixel_sigma(pixel_sigma: float, contrast: float, blur_sigma: 
     return float(pixel_sigma) * edge_slope(contrast, blur_sigma)
 
 
-#: The largest image rendered (pixels), the core's limit.
-_MAX_PIXELS = 1 << 28
-
-
 def render_polygons(
     polygons: Union[npt.ArrayLike, Sequence[npt.ArrayLike]],
     width: int,
@@ -349,13 +346,14 @@ def render_polygons(
     """
     if supersample is not None and not (1 <= int(supersample) <= 64):
         raise RenderError(f"supersample: expected an integer in 1..64, got {supersample}")
-    if not (math.isfinite(noise) and noise >= 0.0):
-        raise RenderError(f"noise: expected noise >= 0 (grey levels), got {noise}")
     items: list[Any] = [polygons] if np.ndim(polygons) == 2 else list(polygons)  # type: ignore[arg-type]
     draws = None
     if noise > 0.0:
-        if int(width) * int(height) > _MAX_PIXELS:
-            raise RenderError(f"expected at most {_MAX_PIXELS} pixels, got {width}x{height}")
+        # the core's size limit, checked here before a draw of that size
+        if int(width) * int(height) > MAX_RENDER_PIXELS:
+            raise RenderError(
+                f"size: expected at most {MAX_RENDER_PIXELS} pixels, got {width}x{height}"
+            )
         generator = rng if rng is not None else np.random.default_rng(seed)
         draws = generator.standard_normal((int(height), int(width)), dtype=np.float32)
     return np.asarray(
@@ -450,8 +448,6 @@ def _as_grey(image: npt.ArrayLike) -> Any:
         img = cv2.cvtColor(np.ascontiguousarray(img), code)
     if img.ndim != 2:
         raise ImageError(f"expected a grayscale (H, W) or colour (H, W, 3) image, got {img.shape}")
-    if img.shape[0] < 3 or img.shape[1] < 3:
-        raise ImageError(f"expected an image of at least 3x3 pixels, got {img.shape}")
     if img.dtype in (np.uint8, np.uint16, np.float32):
         return img
     if not np.issubdtype(img.dtype, np.number) or np.issubdtype(img.dtype, np.complexfloating):

@@ -30,6 +30,7 @@ mod straight_line;
 fn _fsvs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
+    m.add("MAX_RENDER_PIXELS", fsvs_core::image::render::MAX_PIXELS)?;
     m.add_class::<camera::CameraIntrinsics>()?;
     m.add_class::<shift::ShiftEstimate>()?;
     m.add_class::<rotation::RotationEstimate>()?;

@@ -100,18 +100,14 @@ pub fn render_polygons<'py>(
     let pixels = py
         .detach(|| {
             let refs: Vec<&[Point2]> = polys.iter().map(Vec::as_slice).collect();
-            let n = w.saturating_mul(h);
-            let mut out = vec![0u8; n.min(fsvs_core::image::render::MAX_PIXELS)];
             let noise = draws.as_deref().map(|d| Noise {
                 draws: d,
                 sigma: noise,
             });
-            RENDERER
-                .with(|r| match r.try_borrow_mut() {
-                    Ok(mut renderer) => renderer.render(&refs, w, h, &options, noise, &mut out),
-                    Err(_) => Renderer::new().render(&refs, w, h, &options, noise, &mut out),
-                })
-                .map(|()| out)
+            RENDERER.with(|r| match r.try_borrow_mut() {
+                Ok(mut renderer) => renderer.render_image(&refs, w, h, &options, noise),
+                Err(_) => Renderer::new().render_image(&refs, w, h, &options, noise),
+            })
         })
         .py_err()?;
     PyArray1::from_vec(py, pixels).reshape([h, w])

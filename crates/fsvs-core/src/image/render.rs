@@ -206,42 +206,42 @@ impl Renderer {
         let touched = self.fill_coverage(polygons, width, height);
         let bg = options.background as f32;
         let scale = (options.foreground - options.background) as f32;
-        // The grey image before noise, in `self.coverage` (in place).
         let grey = |c: f32| bg + scale * c;
         let mut field = std::mem::take(&mut self.coverage);
         // `active`: the pixels that can differ from the background.
         let mut active = touched;
-        match touched {
-            Some([x0, y0, x1, y1]) => {
-                for v in field.iter_mut() {
-                    *v = grey(*v);
-                }
-                if options.blur_sigma > 0.0 {
-                    let kernel = gaussian_kernel(options.blur_sigma, "blur_sigma")?;
-                    let r = kernel.len() / 2;
-                    // Outside the polygons' box grown by the kernel radius the blurred
-                    // image is the background: blur only the grown box.
-                    let rect = [
-                        x0.saturating_sub(r),
-                        y0.saturating_sub(r),
-                        (x1 + r).min(width),
-                        (y1 + r).min(height),
-                    ];
-                    self.blurred.clear();
-                    self.blurred.resize(n, bg);
-                    let view = ImageView::contiguous(&field, width, height)?;
-                    blur_region(view, &kernel, rect, &mut self.scratch, &mut self.blurred);
-                    std::mem::swap(&mut field, &mut self.blurred);
-                    active = Some(rect);
-                }
+        let mut blurred = false;
+        if let (Some([x0, y0, x1, y1]), true) = (touched, options.blur_sigma > 0.0) {
+            // The blur reads grey levels around the box: the whole grey image.
+            for v in field.iter_mut() {
+                *v = grey(*v);
             }
-            None => field.iter_mut().for_each(|v| *v = bg),
+            let kernel = gaussian_kernel(options.blur_sigma, "blur_sigma")?;
+            let r = kernel.len() / 2;
+            // Outside the polygons' box grown by the kernel radius the blurred image
+            // is the background: blur only the grown box.
+            let rect = [
+                x0.saturating_sub(r),
+                y0.saturating_sub(r),
+                (x1 + r).min(width),
+                (y1 + r).min(height),
+            ];
+            self.blurred.clear();
+            self.blurred.resize(n, bg);
+            let view = ImageView::contiguous(&field, width, height)?;
+            blur_region(view, &kernel, rect, &mut self.scratch, &mut self.blurred);
+            std::mem::swap(&mut field, &mut self.blurred);
+            active = Some(rect);
+            blurred = true;
         }
+        // `field`: grey levels when blurred, else coverages (0 outside `touched`),
+        // turned into grey levels only where they are written.
+        let level = |v: f32| if blurred { v } else { grey(v) };
         match (noise, active) {
             (Some(noise), _) if noise.sigma > 0.0 => {
                 let s = noise.sigma as f32;
                 for ((o, v), d) in out.iter_mut().zip(&field).zip(noise.draws) {
-                    *o = to_u8(*v + s * d);
+                    *o = to_u8(level(*v) + s * d);
                 }
             }
             (_, Some([x0, y0, x1, y1])) => {
@@ -252,7 +252,7 @@ impl Renderer {
                         .iter_mut()
                         .zip(&field[row + x0..row + x1])
                     {
-                        *o = to_u8(*v);
+                        *o = to_u8(level(*v));
                     }
                 }
             }
@@ -260,6 +260,22 @@ impl Renderer {
         }
         self.coverage = field;
         Ok(())
+    }
+
+    /// [`Self::render`] into a new `width·height` buffer (allocated once the size is
+    /// known to be valid).
+    pub fn render_image(
+        &mut self,
+        polygons: &[&[Point2]],
+        width: usize,
+        height: usize,
+        options: &RenderOptions,
+        noise: Option<Noise<'_>>,
+    ) -> Result<Vec<u8>, ImageError> {
+        check_size(width, height)?;
+        let mut out = vec![0u8; width * height];
+        self.render(polygons, width, height, options, noise, &mut out)?;
+        Ok(out)
     }
 
     /// Fills `self.coverage` (`width·height`) with the union's coverage; returns the
@@ -450,7 +466,7 @@ fn to_u8(v: f32) -> u8 {
     ((c + MAGIC).to_bits() & 0xff) as u8
 }
 
-/// [`Renderer::render`] with a fresh renderer, into a new buffer.
+/// [`Renderer::render_image`] with a fresh renderer.
 pub fn render_polygons(
     polygons: &[&[Point2]],
     width: usize,
@@ -458,10 +474,7 @@ pub fn render_polygons(
     options: &RenderOptions,
     noise: Option<Noise<'_>>,
 ) -> Result<Vec<u8>, ImageError> {
-    check_size(width, height)?;
-    let mut out = vec![0u8; width * height];
-    Renderer::new().render(polygons, width, height, options, noise, &mut out)?;
-    Ok(out)
+    Renderer::new().render_image(polygons, width, height, options, noise)
 }
 
 #[cfg(test)]
