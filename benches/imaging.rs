@@ -16,6 +16,8 @@
 
 use std::hint::black_box;
 
+mod common;
+
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use fsvs_core::camera::CameraIntrinsics;
 use fsvs_core::contour;
@@ -43,19 +45,6 @@ fn ok<T, E: std::fmt::Display>(r: Result<T, E>, what: &str) -> Option<T> {
     }
 }
 
-/// A smooth asymmetric target outline (metres, plane z = 0), 720 vertices.
-fn target() -> Vec<[f64; 3]> {
-    let n = 720;
-    (0..n)
-        .map(|i| {
-            let t = std::f64::consts::TAU * i as f64 / n as f64;
-            let r = 0.08
-                * (1.0 + 0.2 * (2.0 * t).cos() + 0.1 * (3.0 * t).sin() + 0.05 * (5.0 * t).cos());
-            [r * t.cos(), r * t.sin(), 0.0]
-        })
-        .collect()
-}
-
 /// A camera of the image size with the field of view of the paper's 640×480,
 /// f = 800 camera: the target (radius about 8 cm) at 0.45 m is about 150 px at 640×480.
 fn camera(w: usize, h: usize) -> Option<CameraIntrinsics> {
@@ -68,7 +57,7 @@ fn camera(w: usize, h: usize) -> Option<CameraIntrinsics> {
 
 /// The target's pixels (current view) and normalized points (desired view).
 fn views(cam: &CameraIntrinsics) -> Option<(Vec<Point2>, Vec<Point2>, Vec<f64>)> {
-    let obj = target();
+    let obj = common::target(720, 0.0);
     let desired = ok(pose_to_matrix(&[0.0, 0.0, 0.43, 0.0, 0.0, 0.0]), "pose")?;
     let current = ok(
         pose_to_matrix(&[0.02, -0.01, 0.45, 8.0, -6.0, 20.0]),

@@ -9,6 +9,8 @@
 
 use std::hint::black_box;
 
+mod common;
+
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use fsvs_core::descriptors::fourier_descriptors;
 use fsvs_core::geometry::{pose_to_matrix, project_points};
@@ -36,33 +38,9 @@ fn ok<T, E: std::fmt::Display>(r: Result<T, E>, what: &str, n: usize) -> Option<
     }
 }
 
-/// A smooth asymmetric target (metres, plane z = 0).
-fn target(n: usize) -> Vec<[f64; 3]> {
-    (0..n)
-        .map(|i| {
-            let t = std::f64::consts::TAU * i as f64 / n as f64;
-            let r = 0.08
-                * (1.0 + 0.2 * (2.0 * t).cos() + 0.1 * (3.0 * t).sin() + 0.05 * (5.0 * t).cos());
-            [r * t.cos(), r * t.sin(), 0.0]
-        })
-        .collect()
-}
-
-/// The target of [`target`] sampled from the angle `phase` on (another sampling).
-fn target_from(n: usize, phase: f64) -> Vec<[f64; 3]> {
-    (0..n)
-        .map(|i| {
-            let t = phase + std::f64::consts::TAU * i as f64 / n as f64;
-            let r = 0.08
-                * (1.0 + 0.2 * (2.0 * t).cos() + 0.1 * (3.0 * t).sin() + 0.05 * (5.0 * t).cos());
-            [r * t.cos(), r * t.sin(), 0.0]
-        })
-        .collect()
-}
-
 /// Desired and current views (current rolled by 17 samples), with desired depths.
 fn views(n: usize) -> (Vec<Point2>, Vec<f64>, Vec<Point2>) {
-    let obj = target(n);
+    let obj = common::target(n, 0.0);
     let desired_pose = pose_to_matrix(&[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]).unwrap_or_default();
     let current_pose = pose_to_matrix(&[0.03, -0.02, 1.15, 8.0, -6.0, 20.0]).unwrap_or_default();
     let (d, z) = project_points(&desired_pose, &obj).unwrap_or_default();
@@ -223,7 +201,8 @@ fn bench_registration(cr: &mut Criterion) {
         let (d, _, c) = views(n);
         let current_pose =
             pose_to_matrix(&[0.03, -0.02, 1.15, 8.0, -6.0, 20.0]).unwrap_or_default();
-        let (other, _) = project_points(&current_pose, &target_from(n, 0.37)).unwrap_or_default();
+        let (other, _) =
+            project_points(&current_pose, &common::target(n, 0.37)).unwrap_or_default();
         g.throughput(Throughput::Elements(n as u64));
         let Some(mut reg) = ok(
             ContourRegistration::new(&d, RegistrationOptions::default()),

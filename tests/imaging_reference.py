@@ -275,46 +275,10 @@ def contour_pixels_reference(
     levels: Optional[tuple[float, float]] = None,
     contour_sigma: float = 0.5,
 ) -> ContourPixels:
-    """The outer contour of the target in an image, at sub-pixel precision (pixels).
-
-    1. Optional Gaussian pre-smoothing (``smooth_sigma`` pixels, against noise).
-    2. Levels: Otsu's threshold splits the grey levels; the medians of the two
-       classes are the ``dark`` and ``bright`` levels and the threshold is their
-       mean (the mid-level), unless ``level`` is given.  Less than
-       ``min_contrast`` grey levels between them: :class:`NoContourError`.
-    3. Polarity: ``"dark"`` (a dark target on a bright background), ``"bright"``,
-       or ``"auto"``: the background is the class of most image-border pixels.
-    4. ``cv2.findContours`` (outer contours, every boundary pixel) of the target
-       mask; the largest by area is the target.  None of at least ``min_area``
-       pixels: :class:`NoContourError`; a second one of at least ``ambiguity``
-       times its area: :class:`AmbiguousContourError`; a boundary pixel on the
-       image border: :class:`BorderContactError`.
-    5. Refinement (``refine``): every boundary pixel is moved along the image
-       gradient (Scharr, bilinear) to the nearest crossing of the mid-level on the
-       bilinear interpolation of the image (profile sampled every 1/8 pixel, 2.5
-       pixels either side), twice (the second time from the first estimate with
-       its own gradient).  Where the gradient is too weak the contour's own normal
-       is used; a vertex without a crossing keeps its pixel position.  With
-       ``method = "integral"`` (the default) two more steps place each vertex by
-       the integral of the normalized edge profile over 1.5 pixels either side
-       (:func:`_integral_step`), which removes most of the bias of the linear
-       interpolation on sharp edges (``docs/images.md``); ``"crossing"`` stops
-       after the crossings.  For the integral steps the crossings are first
-       re-sampled every ``spacing`` pixels along the contour (so that the vertices
-       do not depend on which pixels the threshold selected), and afterwards the
-       vertices are smoothed along the contour by a Gaussian of ``contour_sigma``
-       pixels (the vertex-to-vertex ripple of the edge estimates would otherwise
-       lengthen the contour by about 0.1-0.3%, which the arc-length resampling
-       turns into a tangential drift of the samples).
-    6. Canonical orientation: positive shoelace area in pixel coordinates (the
-       same sign as in normalized coordinates), keeping the first vertex
-       (``cv2.findContours`` starts at the topmost, then leftmost, pixel).
-
-    ``levels = (dark, bright)`` gives the two grey levels when they are known (a
-    rendered image) instead of step 2's estimate; ``spacing = None`` keeps one
-    vertex per boundary pixel (and no contour smoothing).  Colour images are
-    converted to grey (``cv2.cvtColor``, BGR as OpenCV reads them).
-    """
+    """The numpy/OpenCV ``fsvs.imaging.contour_pixels`` the core replaced: the same
+    steps (documented there and in ``docs/images.md``) with ``cv2.findContours`` for
+    the border, numpy for the refinement and a trapezoid every 1/8 pixel for the
+    integral steps."""
     cv2 = require_cv2()
     work = _as_grey(image)
     height, width = work.shape
