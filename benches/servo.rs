@@ -12,6 +12,7 @@ use std::hint::black_box;
 mod common;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use fsvs_core::correspondence::Correspondence;
 use fsvs_core::descriptors::fourier_descriptors;
 use fsvs_core::geometry::{pose_to_matrix, project_points};
 use fsvs_core::interaction::{interaction_matrix, Depths, DofMask};
@@ -136,7 +137,16 @@ fn bench_laws(cr: &mut Criterion) {
             if n > 4096 {
                 continue;
             }
-            let law = StraightLineServo::new(&d, depth.clone(), 0.5, None, all, src, None, None);
+            let law = StraightLineServo::new(
+                &d,
+                depth.clone(),
+                0.5,
+                None,
+                all,
+                src,
+                Correspondence::Given,
+                None,
+            );
             if let Some(mut law) = ok(law, name, n) {
                 g.bench_with_input(BenchmarkId::new(name, n), &aligned, |b, c| {
                     b.iter(|| law.velocity(black_box(c)))
@@ -147,7 +157,7 @@ fn bench_laws(cr: &mut Criterion) {
         if let Some(mut law) = ok(law, "path_following", n) {
             let pose = pose_to_matrix(&[0.03, -0.02, -0.15, 8.0, -6.0, 20.0]).unwrap_or_default();
             g.bench_with_input(BenchmarkId::new("path_following", n), &aligned, |b, c| {
-                b.iter(|| law.velocity(black_box(c), &pose))
+                b.iter(|| law.velocity(black_box(c), Some(&pose)))
             });
         }
         for (name, mode) in [

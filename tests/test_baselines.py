@@ -344,7 +344,7 @@ def test_baselines_converge_on_the_paper_and_visp_polygon_scenarios(
     if method == "pbvs":
         # the camera centre on the straight line (IBVS: 62 mm and 130 mm off)
         assert result.max_line_deviation_m < 2e-3
-        assert result.to_dict()["pose_source"] == extra.get("pose_source", "simulator")
+        assert result.to_dict()["pose_source"] == extra.get("pose_source", "contour")
     else:
         assert "pose_source" not in result.to_dict()
 

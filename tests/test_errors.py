@@ -126,8 +126,9 @@ def cf_set_gain(gain):
     fsvs.CorrespondenceFreeIBVS(D, 1.0).gain = gain
 
 
-def sl_velocity(current, dof=None):
-    return fsvs.StraightLineServo(D, 1.0, dof=dof).velocity(current)
+def sl_velocity(current, dof=None, correspondence=None):
+    law = fsvs.StraightLineServo(D, 1.0, dof=dof, correspondence=correspondence)
+    return law.velocity(current)
 
 
 def sl_set_rotation_gain(gain):
@@ -138,12 +139,14 @@ def nc_velocity(current, depth=None, interaction="current"):
     return fsvs.NormalContourIBVS(D, 1.0, interaction=interaction).velocity(current, depth)
 
 
-def pf_velocity(current, cdMc):
-    return fsvs.PathFollowingServo(D, 1.0, WAYPOINTS).velocity(current, cdMc)
+def pf_velocity(current, cdMc, correspondence=None):
+    law = fsvs.PathFollowingServo(D, 1.0, WAYPOINTS, correspondence=correspondence)
+    return law.velocity(current, cdMc)
 
 
-def pf_weight_matrix(current):
-    return fsvs.PathFollowingServo(D, 1.0, WAYPOINTS).weight_matrix(current)
+def pf_weight_matrix(current, correspondence=None):
+    law = fsvs.PathFollowingServo(D, 1.0, WAYPOINTS, correspondence=correspondence)
+    return law.weight_matrix(current)
 
 
 def pf_set_gain(gain):
@@ -513,11 +516,19 @@ BAD_INPUTS: list = [
     (SLS, (D, -np.ones(N)), InteractionError, "depth"),
     (sl_velocity, (NAN_PTS,), ContourError, "current"),
     (sl_velocity, (INF_PTS,), ContourError, "current"),
-    (sl_velocity, (C[:20],), ContourError, "current"),
+    # another length: refused with a given correspondence, registered otherwise
+    (kw(sl_velocity, correspondence="given"), (C[:20],), ContourError, "current"),
+    (kw(sl_velocity, correspondence="shift"), (C[:20],), ContourError, "current"),
+    (sl_velocity, (C[:7],), ContourError, "current"),
+    (kw(SLS, correspondence="true"), (D, 1.0), LawError, "correspondence"),
+    (kw(SLS, correspondence="given", shift_method="affine"), (D, 1.0), LawError, "shift_method"),
+    (kw(SLS, shift_method="bogus"), (D, 1.0), ShiftError, "bogus"),
     (sl_velocity, (PTS3,), ContourError, "current"),
     (sl_velocity, (None,), ContourError, "current"),
     (kw(sl_velocity, dof=DOF5), (NAN_PTS,), ContourError, "current"),
-    (sl_velocity, (FAR_PTS,), GeometryError, "too large"),  # was: hung in nalgebra's SVD
+    # was: hung in nalgebra's SVD
+    (kw(sl_velocity, correspondence="given"), (FAR_PTS,), GeometryError, "too large"),
+    (sl_velocity, (FAR_PTS,), ContourError, "too large"),
     (sl_set_rotation_gain, (-1.0,), LawError, "rotation_gain"),
     # --- path following
     (PFS, (NAN_PTS, 1.0, WAYPOINTS), ContourError, "desired"),
@@ -554,13 +565,15 @@ BAD_INPUTS: list = [
     (pf_velocity, (C, T_REFLECT), GeometryError, "cdMc"),
     (pf_velocity, (C, T_LASTROW), GeometryError, "cdMc"),
     (pf_velocity, (FEW, T_OK), ContourError, "current"),
-    (pf_velocity, (C, None), GeometryError, "cdMc"),
+    (pf_velocity, (C, "abc"), GeometryError, "cdMc"),
     (pf_velocity, (NAN_PTS, T_OK), ContourError, "current"),
-    (pf_velocity, (C[:10], T_OK), ContourError, "current"),
+    (kw(pf_velocity, correspondence="given"), (C[:10], T_OK), ContourError, "current"),
+    (pf_velocity, (C[:7], T_OK), ContourError, "current"),
+    (kw(pf_velocity, correspondence="bogus"), (C, T_OK), LawError, "correspondence"),
     (pf_velocity, (PTS3, T_OK), ContourError, "current"),
     (pf_velocity, ("abc", T_OK), ContourError, "current"),
     (pf_weight_matrix, (NAN_PTS,), ContourError, "current"),
-    (pf_weight_matrix, (C[:10],), ContourError, "current"),
+    (kw(pf_weight_matrix, correspondence="given"), (C[:10],), ContourError, "current"),
     (pf_set_gain, (-1.0,), LawError, "gain"),
 ]
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -407,9 +408,19 @@ def imaging_spec_default() -> Any:
 
 def test_simulator_measures_from_the_image() -> None:
     sim = Simulator(scenario_from_dict(fig5_image_scenario()))
-    # the desired contour comes from the rendered desired image, listed from target point 0
+    # the desired contour comes from the rendered desired image; the law gets it listed
+    # from where the extractor starts it (not from the image of target point 0: that is
+    # the true correspondence, which a camera does not have)
     m = sim.measure_pose(sim.cdMo)
     assert np.array_equal(sim.desired, m.points)
+    found = imaging.contour_pixels(sim._imaging.last_image, polarity="dark")
+    start = sim._imaging.intrinsics.pixels_to_normalized(found.points[:1])[0]
+    assert m.observed is not None
+    np.testing.assert_allclose(m.observed[0], start, atol=1e-12)
+    law_desired = np.roll(sim.listed_desired, sim.offset, axis=0)
+    np.testing.assert_allclose(law_desired, m.observed, atol=1e-12)
+    assert not np.allclose(m.observed[0], m.true_points[0], atol=1.0 / 400.0)
+    # the metrics' listing starts at the image of target point 0
     assert np.allclose(m.points[0], m.true_points[0], atol=0.05 / 400.0)
     assert not np.allclose(m.points, m.true_points, atol=1e-3)  # arc-length, not the targets'
     assert np.allclose(sim.desired_depths, 1.0)
@@ -440,7 +451,9 @@ def test_correspondence_free_servo_from_rendered_images(record_property: Any) ->
     assert result.status == "converged"
     assert result.final_translation_error_m < 0.002
     assert result.final_rotation_error_deg < 0.2
-    assert result.shift == {"true": 20, "first": 20, "final": 20}
+    # the shift relates the two extractor starts; at the goal the images agree, so the
+    # law ends at the listing offset (the scenario's sample_offset rolls the desired one)
+    assert result.shift["final"] == 20
 
 
 # --------------------------------------------------------------------------------------------
@@ -481,11 +494,28 @@ def test_velocity_command_matches_the_point_law(tmp_path: Path, capsys: Any) -> 
     assert difference < 0.02, f"image vs point velocity: {difference:.2%} of its norm"
     assert out["score"] > 0.99 and out["error_rms"] == pytest.approx(law.error_rms, rel=0.02)
 
-    # the other methods run too
-    for method in ("contour-normal", "ibvs", "fourier-ibvs", "straight-line"):
+    # the other methods run too, with no correspondence
+    for method in ("contour-normal", "straight-line", "pbvs", "moments"):
         assert main(args + ["--method", method, "--depth", "1.0", "--gain", "0.3"]) == 0
         out = json.loads(capsys.readouterr().out)
         assert out["method"] == method and np.all(np.isfinite(out["velocity"]))
+    # the 6-DOF straight-line servo's velocity depends on the pose alone: from the images
+    # it agrees with the same law on the target's vertices with the true correspondence
+    assert main(args + ["--method", "straight-line"]) == 0
+    out = json.loads(capsys.readouterr().out)
+
+    def vertices(cMo: np.ndarray) -> np.ndarray:
+        return np.asarray(fsvs.project_points(cMo, targets.object_points(contour))[0])
+
+    true = fsvs.StraightLineServo(vertices(CDMO), 1.0, correspondence="given")
+    reference = true.velocity(vertices(current_cMo))
+    difference = np.linalg.norm(np.array(out["velocity"]) - reference) / np.linalg.norm(reference)
+    assert difference < 0.02, f"straight-line from images vs points: {difference:.2%}"
+    # the laws that need the correspondence are refused, naming those that can run
+    for method in ("ibvs", "fourier-ibvs", "bogus"):
+        assert main(args + ["--method", method]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("fsvs: error: --method") and "straight-line, pbvs" in err
 
 
 def test_velocity_command_bad_inputs(tmp_path: Path, capsys: Any) -> None:
@@ -596,3 +626,78 @@ def test_track_command_writes_the_csv(tmp_path: Path, capsys: Any) -> None:
         == 2
     )
     assert "bad.avi" in capsys.readouterr().err
+
+
+def test_track_command_takes_each_method_and_a_camera_index(tmp_path: Path, capsys: Any) -> None:
+    cam = camera(0.25)
+    contour = blob()
+    cam_file = write_camera_toml(tmp_path / "cam.toml", cam)
+    desired = tmp_path / "desired.png"
+    cv2.imwrite(str(desired), imaging.render_target(CDMO, contour, cam))
+    video = tmp_path / "run.avi"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (160, 120), False)
+    for k in range(4):
+        p = [0.02 * (1 - k / 3), 0.0, -0.05 * (1 - k / 3), 0.0, 0.0, 10.0 * (1 - k / 3)]
+        writer.write(imaging.render_target(start_cMo(p), contour, cam))
+    writer.release()
+    out = tmp_path / "track.csv"
+    common = ["--camera", str(cam_file), "--desired", str(desired), "--out", str(out), "--quiet"]
+    for method in ("straight-line", "pbvs", "moments", "contour-normal"):
+        assert main(["track", str(video), *common, "--method", method]) == 0
+        with open(out, newline="") as handle:
+            rows = list(csv.DictReader(handle))
+        assert [r["ok"] for r in rows] == ["1"] * 4
+        vz = [float(r["vz"]) for r in rows]
+        assert vz[0] > 0.0 and abs(vz[-1]) < 2e-3, (method, vz)
+    # --frames stops early
+    assert main(["track", str(video), *common, "--frames", "2"]) == 0
+    with open(out, newline="") as handle:
+        assert len(list(csv.DictReader(handle))) == 2
+    # a camera index that opens nothing, a method that needs the correspondence
+    assert main(["track", "97", *common]) == 2
+    assert "camera 97: cannot open" in capsys.readouterr().err
+    assert main(["track", str(video), *common, "--method", "ibvs"]) == 2
+    assert "needs the point correspondence" in capsys.readouterr().err
+
+
+def test_image_commands_without_opencv_end_with_a_message(
+    tmp_path: Path, capsys: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    cam_file = write_camera_toml(tmp_path / "cam.toml", camera(0.25))
+    png = tmp_path / "x.png"
+    cv2.imwrite(str(png), imaging.render_target(CDMO, blob(), camera(0.25)))
+    monkeypatch.setitem(sys.modules, "cv2", None)  # import cv2 raises ImportError
+    args = ["--camera", str(cam_file), "--desired", str(png)]
+    assert main(["velocity", str(png), *args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("fsvs: error: ") and 'pip install ".[image]"' in err
+    assert "Traceback" not in err
+    assert main(["track", str(png), *args, "--out", str(tmp_path / "t.csv")]) == 2
+    assert 'pip install ".[image]"' in capsys.readouterr().err
+
+
+def test_render_command_writes_images_a_camera_and_a_video(tmp_path: Path, capsys: Any) -> None:
+    out = tmp_path / "r"
+    name = "paper-fig5-correspondence-free"
+    assert main(["render", name, "--out", str(out), "--video", "--every", "50", "--quiet"]) == 0
+    desired = cv2.imread(str(out / "desired.png"), cv2.IMREAD_GRAYSCALE)
+    start = cv2.imread(str(out / "start.png"), cv2.IMREAD_GRAYSCALE)
+    cam = imaging.load_camera(out / "camera.toml")
+    assert desired.shape == start.shape == (cam.height, cam.width) == (480, 640)
+    # the images are the simulator's renders of the scenario's desired and start poses
+    sim = Simulator(scenario_from_dict(read_scenario_dict(builtin_scenario_path(name))))
+    sensor = imaging.ImageSensor(sim.scenario)
+    assert np.array_equal(desired, sensor.render(sim.cdMo, sim.contour, None))
+    assert np.array_equal(start, sensor.render(sim.start_cMo, sim.contour, None))
+    capture = cv2.VideoCapture(str(out / "run.avi"))
+    frames = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+    capture.release()
+    assert frames == len(range(0, 616, 50))  # converged after 615 iterations
+    # the image commands run on them
+    args = ["--desired", str(out / "desired.png"), "--camera", str(out / "camera.toml")]
+    assert main(["velocity", str(out / "start.png"), *args, "--method", "straight-line"]) == 0
+    assert np.all(np.isfinite(json.loads(capsys.readouterr().out)["velocity"]))
+    # a bad scenario name is an exit-2 message
+    assert main(["render", "no-such-scenario", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("fsvs: error: no-such-scenario") and "Traceback" not in err

@@ -413,7 +413,7 @@ def test_a_bad_current_pose_raises_a_geometry_error(case: Case, start) -> None:
     with pytest.raises(fsvs.GeometryError, match="cdMc"):
         law.velocity(current, scaled)
     with pytest.raises(fsvs.ContourError):
-        law.velocity(current[:-1], cdMc)
+        law.velocity(current[:7], cdMc)
 
 
 @pytest.mark.parametrize(
@@ -533,12 +533,15 @@ def test_fig4_records_the_weights(fig4, case: Case, tmp_path: Path) -> None:
     law = case.law()
     for k in (0, 100, len(result.weights) // 2, t - 2):
         m = law.weight_matrix(result.points[k])
-        np.testing.assert_allclose(m @ result.weights[k], result.velocities[k], atol=1e-13)
+        # (the run's law registered each contour from the last frame's homography, this
+        # fresh one from scratch: the two registrations agree to ~1e-10)
+        np.testing.assert_allclose(m @ result.weights[k], result.velocities[k], atol=1e-9)
         cdMc = result.cdMo @ invert_pose(result.poses[k])
         target = result.waypoint_index[k]  # type: ignore[index]
         waypoint = case.waypoints[target] if target < len(case.waypoints) else np.eye(4)
+        # the law's pose comes from the contour registration (exact to ~1e-9)
         np.testing.assert_allclose(
-            result.desired_velocities[k], desired_twist(cdMc, waypoint, case.gain), atol=1e-12
+            result.desired_velocities[k], desired_twist(cdMc, waypoint, case.gain), atol=1e-9
         )
     # the waypoint index advances one at a time, only within the tolerances, to the goal
     index = result.waypoint_index

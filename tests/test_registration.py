@@ -806,3 +806,62 @@ def test_target_plane_is_the_numpy_plane() -> None:
             m[:3, :3] = m[:3, :3] @ rodrigues([1.0, 0.0, 0.0], math.pi)
         n, d = numpy_plane(m)
         np.testing.assert_allclose(fsvs.target_plane(m), [*n, d], rtol=0.0, atol=1e-12)
+
+
+# --------------------------------------------------------------------------------------------
+# The prior homography (a registration in a loop)
+# --------------------------------------------------------------------------------------------
+
+
+def _rotation_about(centre: np.ndarray, degrees: float) -> np.ndarray:
+    a = math.radians(degrees)
+    shift = np.array([[1.0, 0.0, centre[0]], [0.0, 1.0, centre[1]], [0.0, 0.0, 1.0]])
+    rot = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0, 0, 1]])
+    return shift @ rot @ np.linalg.inv(shift)
+
+
+def _angle_gap(a: float, b: float) -> float:
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
+@pytest.mark.parametrize("setting", ["sharp", "noisy"])
+def test_a_wrong_prior_never_keeps_a_wrong_optimum_of_an_asymmetric_shape(setting: str) -> None:
+    """Asymmetric blobs from renders: priors rotated 20..340 deg off the registered
+    homography (about the contour's centroid) either come back to it or lose to it."""
+    views = rendered_views(setting, count=30)[0]
+    kept_wrong, tracked = [], 0
+    for v in views:
+        reg = fsvs.ContourRegistration(v.desired)
+        best = reg.register(v.current)
+        centre = v.current.mean(axis=0)
+        for degrees in range(20, 360, 20):
+            prior = _rotation_about(centre, degrees) @ best.homography
+            r = reg.register(v.current, prior=prior)
+            tracked += r.tracked
+            if r.tracked and _angle_gap(r.rotation_deg, best.rotation_deg) > 1.0:
+                kept_wrong.append(f"{degrees} deg prior kept at {r.rotation_deg:.1f} deg")
+        # the right prior is kept, and gives the same homography
+        same = reg.register(v.current, prior=best.homography)
+        assert same.tracked
+        # (to the Gauss-Newton's stopping tolerance: the outline moves < 0.05 px, a
+        # fraction of the noisy renders' 0.5 px noise)
+        gap = transfer_px(same.homography, best.homography, v.desired)
+        assert np.max(gap) < 0.05, np.max(gap)
+    assert not kept_wrong, kept_wrong[:5]
+    assert tracked > 0  # small prior errors come back to the truth and are kept
+
+
+def test_the_prior_keeps_the_twin_of_a_symmetric_shape() -> None:
+    """A 5-petal flower: without a prior the smallest rotation; with the prior of the
+    twin 72 deg away, that twin (the prior's residual ties)."""
+    target = flower(160, 0.08, petals=5, amplitude=0.25)
+    pts = np.column_stack([target, np.zeros(len(target))])
+    desired = fsvs.project_points(fsvs.pose_to_matrix([0, 0, 1.0, 0, 0, 0]), pts)[0]
+    current = fsvs.project_points(fsvs.pose_to_matrix([0.02, 0.01, 1.1, 5, -4, 10]), pts)[0]
+    reg = fsvs.ContourRegistration(desired)
+    free = reg.register(current)
+    assert free.ties == 5 and abs(free.rotation_deg - 10.0) < 1.0
+    twin = _rotation_about(current.mean(axis=0), 72.0) @ free.homography
+    kept = reg.register(current, prior=twin)
+    assert kept.tracked and abs(kept.rotation_deg - 82.0) < 1.0
+    assert kept.rms < 1e-9

@@ -427,9 +427,17 @@ def test_masked_axes_are_exactly_zero(dof: list[str], estimator: str) -> None:
 @pytest.mark.parametrize("roll", [0, 7, 41])
 def test_affine_shift_recovers_the_correspondence(dof: Optional[list[str]], roll: int) -> None:
     current = perspective_view(GENERIC if dof is None else [0.04, -0.03, -0.08, 6.0, 0.0, 12.0])
-    aligned = fsvs.StraightLineServo(DESIRED, DESIRED_DEPTH, dof=dof)
+    aligned = fsvs.StraightLineServo(DESIRED, DESIRED_DEPTH, dof=dof, correspondence="given")
     searching = fsvs.StraightLineServo(DESIRED, DESIRED_DEPTH, dof=dof, shift_method="affine")
     expected = aligned.velocity(current)
     got = searching.velocity(np.roll(current, roll, axis=0))
     assert searching.shift == roll
+    assert searching.correspondence == "shift"
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    # the default, the registration, recovers it as well (to its 1e-9 exactness)
+    registering = fsvs.StraightLineServo(DESIRED, DESIRED_DEPTH, dof=dof)
+    assert registering.correspondence == "registration"
+    got = registering.velocity(np.roll(current, roll, axis=0))
+    assert registering.shift == roll
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(registering.aligned, current, rtol=0, atol=1e-9)

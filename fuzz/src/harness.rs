@@ -2,6 +2,7 @@
 
 use crate::{check_twist, sane, Input};
 use fsvs_core::contour;
+use fsvs_core::correspondence::Correspondence;
 use fsvs_core::descriptors;
 use fsvs_core::geometry;
 use fsvs_core::interaction::{self, Depths, DofMask};
@@ -491,7 +492,10 @@ pub fn straight_line(data: &[u8]) {
         rotation_gain,
         dof,
         source,
-        shift_method,
+        match shift_method {
+            Some(m) => Correspondence::Shift(m),
+            None => Correspondence::Given,
+        },
         frequencies,
     ) else {
         return;
@@ -539,6 +543,11 @@ pub fn path_following(data: &[u8]) {
             _ => None,
         },
         rcond: inp.rcond(),
+        correspondence: if inp.byte() % 2 == 0 {
+            Correspondence::Given
+        } else {
+            Correspondence::default()
+        },
     };
     crate::show!(
         "desired = {desired:?}\ndepth = {depth:?}\nwaypoints = {waypoints:?}\nopts = {opts:?}"
@@ -557,7 +566,7 @@ pub fn path_following(data: &[u8]) {
                 .unwrap_or_else(nalgebra::Matrix4::identity)
         };
         crate::show!("current = {current:?}\npose = {pose:?}");
-        let r = law.velocity(&current, &pose);
+        let r = law.velocity(&current, Some(&pose));
         crate::show!(
             "velocity = {r:?} v_des = {:?} weights = {:?}",
             law.desired_velocity(),

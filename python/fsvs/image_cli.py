@@ -58,9 +58,9 @@ def _add_control_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--desired", required=True, metavar="DESIRED", help="desired image")
     parser.add_argument(
         "--method",
-        choices=VELOCITY_METHODS,
         default="correspondence-free",
-        help="control law (default: correspondence-free)",
+        metavar="METHOD",
+        help=f"control law: {', '.join(VELOCITY_METHODS)} (default: correspondence-free)",
     )
     parser.add_argument(
         "--depth", type=float, default=1.0, metavar="Z", help="desired depth Z* in metres (1.0)"
@@ -89,6 +89,12 @@ class _InputError(Exception):
 
 
 def _check_options(args: argparse.Namespace) -> None:
+    from .imaging import check_velocity_method
+
+    try:
+        check_velocity_method(args.method)
+    except ValueError as err:
+        raise _InputError(f"--method: {err}") from None
     if not (math.isfinite(args.depth) and args.depth > 0.0):
         raise _InputError(f"--depth: expected a positive depth in metres, got {args.depth}")
     if not (math.isfinite(args.gain) and args.gain > 0.0):
@@ -110,19 +116,40 @@ def _camera(path: str) -> Any:
         raise _InputError(str(err)) from None
 
 
-def _contour(image: Any, camera: Any, args: argparse.Namespace, name: str) -> Any:
+def _contour(image: Any, camera: Any, args: argparse.Namespace, name: str, factor: int = 1) -> Any:
     from .imaging import ImageError, extract_contour
 
     try:
         return extract_contour(
             image,
             camera,
-            args.n_points,
+            factor * args.n_points,
             smooth_sigma=args.smooth,
             polarity=args.polarity,
         )
     except ImageError as err:
         raise _InputError(f"{name}: {err}") from None
+
+
+def _registration_factor(args: argparse.Namespace) -> int:
+    """How many times N samples the current contour gets: the registering laws take a
+    denser sampling (docs/images.md), the others N."""
+    from .imaging import IMAGE_REGISTRATION_FACTOR, REGISTERING_METHODS
+
+    return IMAGE_REGISTRATION_FACTOR if args.method in REGISTERING_METHODS else 1
+
+
+def _law(image: Any, camera: Any, args: argparse.Namespace) -> Any:
+    """The law for the desired image (its contour at N points, and the denser model)."""
+    from .imaging import ContourLaw
+
+    desired = _contour(image, camera, args, args.desired)
+    factor = _registration_factor(args)
+    model = _contour(image, camera, args, args.desired, factor) if factor > 1 else None
+    try:
+        return ContourLaw(desired, args.method, depth=args.depth, gain=args.gain, model=model)
+    except ValueError as err:
+        raise _InputError(f"{args.desired}: the control law failed: {err}") from None
 
 
 def _image(path: str) -> Any:
@@ -132,24 +159,19 @@ def _image(path: str) -> Any:
         return read_image(path)
     except ImageReadError as err:
         raise _InputError(str(err)) from None
-
-
-def _step(current: Any, desired: Any, args: argparse.Namespace) -> dict[str, Any]:
-    from .imaging import velocity_from_contours
-
-    return velocity_from_contours(
-        current, desired, method=args.method, depth=args.depth, gain=args.gain
-    )
+    except ImportError as err:  # reading image files needs OpenCV
+        raise _InputError(str(err)) from None
 
 
 def _cmd_velocity(args: argparse.Namespace) -> int:
     try:
         _check_options(args)
         camera = _camera(args.camera)
-        desired = _contour(_image(args.desired), camera, args, args.desired)
-        current = _contour(_image(args.current), camera, args, args.current)
+        law = _law(_image(args.desired), camera, args)
+        factor = _registration_factor(args)
+        current = _contour(_image(args.current), camera, args, args.current, factor)
         try:
-            step = _step(current, desired, args)
+            step = law.step(current)
         except ValueError as err:
             raise _InputError(f"{args.current}: the control law failed: {err}") from None
     except _InputError as err:
@@ -199,14 +221,26 @@ def _cmd_track(args: argparse.Namespace) -> int:
 
     try:
         _check_options(args)
-        cv2 = require_cv2()
+        try:
+            cv2 = require_cv2()
+        except ImportError as err:
+            raise _InputError(str(err)) from None
         camera = _camera(args.camera)
-        desired = _contour(_image(args.desired), camera, args, args.desired)
-        if not Path(args.video).is_file():
-            raise _InputError(f"{args.video}: no such file")
-        capture = cv2.VideoCapture(args.video)
-        if not capture.isOpened():
-            raise _InputError(f"{args.video}: cannot open as a video")
+        law = _law(_image(args.desired), camera, args)
+        factor = _registration_factor(args)
+        if args.frames is not None and args.frames < 1:
+            raise _InputError(f"--frames: expected at least 1, got {args.frames}")
+        live = args.video.isdigit()
+        if live:  # a camera index: OpenCV's VideoCapture(index)
+            capture = cv2.VideoCapture(int(args.video))
+            if not capture.isOpened():
+                raise _InputError(f"camera {args.video}: cannot open (is a camera connected?)")
+        else:
+            if not Path(args.video).is_file():
+                raise _InputError(f"{args.video}: no such file")
+            capture = cv2.VideoCapture(args.video)
+            if not capture.isOpened():
+                raise _InputError(f"{args.video}: cannot open as a video")
     except _InputError as err:
         return _error(str(err))
     fps = float(capture.get(cv2.CAP_PROP_FPS) or 0.0)
@@ -229,42 +263,46 @@ def _cmd_track(args: argparse.Namespace) -> int:
             writer = csv.writer(handle)
             writer.writerow(TRACK_COLUMNS)
             started = time.perf_counter()
-            while True:
-                t0 = time.perf_counter()
-                ok, frame = capture.read()
-                if not ok:
-                    break
-                t1 = time.perf_counter()
-                t2 = t3 = 0.0
-                time_s = frames / fps if fps > 0.0 else float("nan")
-                row: list[Any] = [frames, f"{time_s:.6g}"]
-                try:
-                    current = extract_contour(
-                        frame,
-                        camera,
-                        args.n_points,
-                        smooth_sigma=args.smooth,
-                        polarity=args.polarity,
-                    )
-                    t2 = time.perf_counter()
-                    step = _step(current, desired, args)
-                    t3 = time.perf_counter()
-                except (ImageError, ValueError) as err:
-                    t2 = t2 or time.perf_counter()  # a frame without a contour
-                    t3 = time.perf_counter()
-                    failed += 1
-                    row += [0] + [""] * 10 + [str(err)]
-                else:
-                    row += [1] + [f"{v:.9g}" for v in step["velocity"]]
-                    row += [step["shift"], f"{step['offset']:.6f}", f"{step['score']:.9g}"]
-                    row += [f"{step['error_rms']:.9g}", ""]
-                stages["read"].append(t1 - t0)
-                stages["extract"].append(t2 - t1)
-                stages["law"].append(t3 - t2)
-                writer.writerow(row)
-                frames += 1
-                if bar is not None:
-                    bar.update(1)
+            try:
+                while args.frames is None or frames < args.frames:
+                    t0 = time.perf_counter()
+                    ok, frame = capture.read()
+                    if not ok:
+                        break
+                    t1 = time.perf_counter()
+                    t2 = t3 = 0.0
+                    time_s = frames / fps if fps > 0.0 else float("nan")
+                    row: list[Any] = [frames, f"{time_s:.6g}"]
+                    try:
+                        current = extract_contour(
+                            frame,
+                            camera,
+                            factor * args.n_points,
+                            smooth_sigma=args.smooth,
+                            polarity=args.polarity,
+                        )
+                        t2 = time.perf_counter()
+                        step = law.step(current)
+                        t3 = time.perf_counter()
+                    except (ImageError, ValueError) as err:
+                        t2 = t2 or time.perf_counter()  # a frame without a contour
+                        t3 = time.perf_counter()
+                        failed += 1
+                        row += [0] + [""] * 10 + [str(err)]
+                    else:
+                        row += [1] + [f"{v:.9g}" for v in step["velocity"]]
+                        row += [step["shift"]]
+                        row += ["" if step[k] is None else f"{step[k]:.9g}" for k in _CSV_NUMBERS]
+                        row += [""]
+                    stages["read"].append(t1 - t0)
+                    stages["extract"].append(t2 - t1)
+                    stages["law"].append(t3 - t2)
+                    writer.writerow(row)
+                    frames += 1
+                    if bar is not None:
+                        bar.update(1)
+            except KeyboardInterrupt:  # a live camera stops on Ctrl-C: keep the rows
+                pass
         wall_s = time.perf_counter() - started
         if frames == 0:
             os.unlink(tmp)
@@ -284,8 +322,77 @@ def _cmd_track(args: argparse.Namespace) -> int:
     return 0 if failed == 0 else 1
 
 
+def _cmd_render(args: argparse.Namespace) -> int:
+    """Write the desired and start images of a scenario (and a video of its run)."""
+    from .imaging import ImageSensor, require_cv2
+    from .scenario import builtin_scenario_path, builtin_scenarios, load_scenario
+    from .simulator import Simulator, simulate
+
+    try:
+        cv2 = require_cv2()
+    except ImportError as err:
+        return _error(str(err))
+    source = Path(args.scenario)
+    if not source.exists() and args.scenario in builtin_scenarios():
+        source = builtin_scenario_path(args.scenario)
+    scenario = load_scenario(source)  # a ScenarioError is reported by fsvs.cli.main
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    sim = Simulator(scenario)
+    sensor = ImageSensor(scenario)
+    cam = scenario.camera
+    written = []
+
+    def write_png(name: str, image: Any) -> None:
+        path = out / name
+        if not cv2.imwrite(str(path), image):
+            raise OSError(f"cannot write {path}")
+        written.append(path)
+
+    write_png("desired.png", sensor.render(sim.cdMo, sim.contour, None))
+    write_png("start.png", sensor.render(sim.start_cMo, sim.contour, None))
+    camera_file = out / "camera.toml"
+    camera_file.write_text(
+        f"# the camera of {scenario.name}\n[camera]\nfx = {cam.fx!r}\nfy = {cam.fy!r}\n"
+        f"cx = {cam.cx!r}\ncy = {cam.cy!r}\nwidth = {cam.width}\nheight = {cam.height}\n",
+        encoding="utf-8",
+    )
+    written.append(camera_file)
+    if args.video:
+        result = simulate(scenario)
+        video = out / "run.avi"
+        fps = 1.0 / (scenario.dt * max(1, args.every))  # the video plays in real time
+        writer = cv2.VideoWriter(
+            str(video), cv2.VideoWriter_fourcc(*"MJPG"), fps, (cam.width, cam.height), False
+        )
+        if not writer.isOpened():
+            return _error(f"{video}: cannot write a video (OpenCV has no MJPG writer?)")
+        try:
+            for cMo in result.poses[:: max(1, args.every)]:
+                try:
+                    writer.write(sensor.render(cMo, sim.contour, None))
+                except ValueError:  # the target behind the camera: the run was lost there
+                    break
+        finally:
+            writer.release()
+        written.append(video)
+        if not args.quiet:
+            print(f"{scenario.name}: {result.status} after {result.iterations} iterations")
+    if not args.quiet:
+        print(f"wrote {', '.join(str(p) for p in written)}")
+        print(
+            f"try: fsvs velocity {out / 'start.png'} --desired {out / 'desired.png'} "
+            f"--camera {camera_file} --method straight-line"
+        )
+    return 0
+
+
+#: The optional numbers of a step in the CSV ("" where the law has none).
+_CSV_NUMBERS = ("offset", "score", "error_rms")
+
+
 def add_commands(commands: Any) -> None:
-    """Register ``velocity`` and ``track`` on the ``fsvs`` sub-command parser."""
+    """Register ``velocity``, ``track`` and ``render`` on the ``fsvs`` sub-command parser."""
     velocity = commands.add_parser(
         "velocity", help="one control step from a desired and a current image (JSON)"
     )
@@ -293,9 +400,34 @@ def add_commands(commands: Any) -> None:
     _add_control_options(velocity)
     velocity.set_defaults(handler=_cmd_velocity)
 
-    track = commands.add_parser("track", help="a control step for every frame of a video (CSV)")
-    track.add_argument("video", metavar="VIDEO", help="video file (anything OpenCV reads)")
+    track = commands.add_parser(
+        "track", help="a control step for every frame of a video or a live camera (CSV)"
+    )
+    track.add_argument(
+        "video",
+        metavar="VIDEO",
+        help="video file (anything OpenCV reads), or a camera index such as 0 (live)",
+    )
+    track.add_argument(
+        "--frames", type=int, default=None, metavar="K", help="stop after K frames (live: Ctrl-C)"
+    )
     _add_control_options(track)
     track.add_argument("--out", required=True, metavar="FILE", help="CSV file to write")
     track.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     track.set_defaults(handler=_cmd_track)
+
+    render = commands.add_parser(
+        "render", help="write a scenario's desired and start images (and a video of its run)"
+    )
+    render.add_argument(
+        "scenario", metavar="SCENARIO", help="scenario TOML file, or a built-in name (fsvs list)"
+    )
+    render.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    render.add_argument(
+        "--video", action="store_true", help="also run the scenario and write run.avi"
+    )
+    render.add_argument(
+        "--every", type=int, default=1, metavar="K", help="video: every K-th sample (default 1)"
+    )
+    render.add_argument("--quiet", action="store_true", help="print nothing on success")
+    render.set_defaults(handler=_cmd_render)

@@ -44,14 +44,14 @@ import numpy as np
 import numpy.typing as npt
 
 from ._fsvs import (
-    IBVS,
     MAX_RENDER_PIXELS,
+    PBVS,
     AmbiguousContourError,
     BorderContactError,
     CameraIntrinsics,
     CorrespondenceFreeIBVS,
-    FourierIBVS,
     ImageError,
+    MomentsServo,
     NoContourError,
     NormalContourIBVS,
     RenderError,
@@ -80,6 +80,7 @@ __all__ = [
     "NormalContourIBVS",
     "RenderError",
     "VELOCITY_METHODS",
+    "IMAGE_REGISTRATION_FACTOR",
     "anchor_contour",
     "contour_normals",
     "contour_pixels",
@@ -93,18 +94,29 @@ __all__ = [
     "render_target",
     "require_cv2",
     "velocity_from_contours",
+    "ContourLaw",
+    "CORRESPONDENCE_LAWS",
+    "REGISTERING_METHODS",
+    "check_velocity_method",
 ]
 
 Array = npt.NDArray[np.float64]
 
-#: Methods that :func:`velocity_from_contours` (and ``fsvs velocity``) can run.
+#: Methods that :class:`ContourLaw` (and ``fsvs velocity`` / ``fsvs track``) can run:
+#: every law that needs no point correspondence.
 VELOCITY_METHODS = (
     "correspondence-free",
     "contour-normal",
-    "ibvs",
-    "fourier-ibvs",
     "straight-line",
+    "pbvs",
+    "moments",
 )
+#: Laws that pair the i-th current point with the i-th desired one: an image does not
+#: give that correspondence, so they are refused from images.
+CORRESPONDENCE_LAWS = ("ibvs", "fourier-ibvs")
+#: The methods of :data:`VELOCITY_METHODS` that register the current contour onto the
+#: desired one (they take it at any sampling; :data:`IMAGE_REGISTRATION_FACTOR`).
+REGISTERING_METHODS = ("straight-line", "pbvs")
 
 #: Default grey levels of the rendered target and background (a dark target).
 DEFAULT_FOREGROUND = 50.0
@@ -143,8 +155,8 @@ def require_cv2() -> Any:
         import cv2
     except ImportError as err:  # pragma: no cover - depends on the environment
         raise ImportError(
-            "fsvs.imaging needs OpenCV: pip install opencv-python-headless "
-            "(or: pip install 'fsvs[image]')"
+            "reading image files, videos and cameras needs OpenCV: "
+            'pip install ".[image]" (or: pip install opencv-python-headless)'
         ) from err
     return cv2
 
@@ -631,8 +643,9 @@ def _closest_on_polyline(points: Array, query: Array) -> tuple[int, float]:
 def anchor_contour(points: npt.ArrayLike, anchor: npt.ArrayLike, n_points: int) -> Array:
     """Resample a closed polyline by arc length starting at its point nearest ``anchor``.
 
-    Used by the simulator to list an extracted contour from the image of target
-    point 0 (the true correspondence, which a real camera does not know).
+    For measurements against the truth (tests, studies): listing an extracted
+    contour from the image of a known target point uses the true correspondence,
+    which a camera does not know, so the simulator never does it.
     """
     pts = np.asarray(points, dtype=np.float64)
     i, u = _closest_on_polyline(pts, np.asarray(anchor, dtype=np.float64))
@@ -680,6 +693,90 @@ def read_image(path: Union[str, Path]) -> npt.NDArray[np.uint8]:
 # --------------------------------------------------------------------------------------------
 
 
+def check_velocity_method(method: str) -> None:
+    """``ValueError`` naming the usable methods unless ``method`` runs from contours."""
+    if method in CORRESPONDENCE_LAWS:
+        raise ValueError(
+            f"method {method!r} needs the point correspondence, which images do not give; "
+            f"use one of {', '.join(VELOCITY_METHODS)}"
+        )
+    if method not in VELOCITY_METHODS:
+        raise ValueError(
+            f"unknown method {method!r}; expected one of {', '.join(VELOCITY_METHODS)}"
+        )
+
+
+class ContourLaw:
+    """One control law on extracted contours, built once for the desired contour.
+
+    ``method`` (:data:`VELOCITY_METHODS`; none needs a point correspondence):
+
+    * ``correspondence-free``: :class:`fsvs.CorrespondenceFreeIBVS` with
+      ``subsample=True`` (the shift search, then the point law);
+    * ``contour-normal``: :class:`NormalContourIBVS` (the normal error; the law the
+      simulator runs from images, stable in a closed loop on arc-length samples);
+    * ``straight-line``: :class:`fsvs.StraightLineServo` on the registered contour;
+    * ``pbvs``: :class:`fsvs.PBVS` with the pose from the contour registration;
+    * ``moments``: :class:`fsvs.MomentsServo` (image moments).
+
+    ``depth``: the desired depth Z* (metres); the target plane is taken
+    fronto-parallel at that depth in the desired view (for ``pbvs`` and the
+    straight-line servo's plane).  ``model``: for the registering methods, a denser
+    sampling of the desired outline to register onto (:data:`REGISTERING_METHODS`).
+    The laws keep their state between calls: in a video, the registration starts
+    from the last frame's homography.  :meth:`step` returns ``velocity`` (the camera
+    screw, m/s and rad/s), ``shift``, ``offset`` (sub-sample, ``None`` where the law
+    has none), ``score`` (the affine shift score, ``None`` for the registering and
+    moment laws), ``error_rms`` (the law's feature RMS, normalized; ``None`` for
+    ``pbvs``) and ``method``.
+    """
+
+    def __init__(
+        self,
+        desired: npt.ArrayLike,
+        method: str = "correspondence-free",
+        depth: float = 1.0,
+        gain: float = 0.5,
+        dof: Optional[Sequence[str]] = None,
+        model: Optional[npt.ArrayLike] = None,
+    ) -> None:
+        check_velocity_method(method)
+        self.method = method
+        d = np.asarray(desired, dtype=np.float64)
+        self._law: Any
+        if method == "correspondence-free":
+            self._law = CorrespondenceFreeIBVS(d, depth, gain=gain, dof=dof, subsample=True)
+        elif method == "contour-normal":
+            self._law = NormalContourIBVS(d, depth, gain=gain, dof=dof)
+        elif method == "straight-line":
+            self._law = StraightLineServo(d, depth, gain=gain, dof=dof, model=model)
+        elif method == "pbvs":
+            plane = (np.array([0.0, 0.0, 1.0]), float(depth))
+            self._law = PBVS(gain=gain, dof=dof, plane=plane, desired=d if model is None else model)
+        else:
+            self._law = MomentsServo(d, depth, gain=gain, dof=dof)
+
+    def step(self, current: npt.ArrayLike) -> dict[str, Any]:
+        """One control step for the current contour (see the class docstring)."""
+        law = self._law
+        if self.method == "pbvs":
+            velocity = law.velocity_from_contour(current)
+        else:
+            velocity = law.velocity(current)
+        out: dict[str, Any] = {
+            "method": self.method,
+            "velocity": [float(v) for v in np.asarray(velocity, dtype=np.float64)],
+            "shift": int(getattr(law, "shift", 0)),
+            "offset": None,
+            "score": None,
+            "error_rms": None if self.method == "pbvs" else float(law.error_rms),
+        }
+        if self.method in ("correspondence-free", "contour-normal"):
+            out["offset"] = float(law.offset)
+            out["score"] = float(law.score)
+        return out
+
+
 def velocity_from_contours(
     current: npt.ArrayLike,
     desired: npt.ArrayLike,
@@ -688,53 +785,23 @@ def velocity_from_contours(
     gain: float = 0.5,
     dof: Optional[Sequence[str]] = None,
 ) -> dict[str, Any]:
-    """One control step between two extracted contours of the same length N.
-
-    The correspondence is unknown: the current contour is first aligned with the
-    desired one by the sub-sample shift search (``CorrespondenceFreeIBVS`` with
-    ``subsample=True``, affine estimator); ``correspondence-free`` is that law,
-    ``contour-normal`` is :class:`NormalContourIBVS` (the law that ``features =
-    "image"`` uses, stable in a closed loop on arc-length samples), and ``ibvs``,
-    ``fourier-ibvs`` (all frequencies) and ``straight-line`` run on the aligned
-    contour.  ``depth``: the constant depth Z* (metres) of the interaction
-    matrix.  Returns ``velocity`` (the camera screw, m/s and rad/s), ``shift``,
-    ``offset`` (the sub-sample shift), ``score`` (the affine score, 1 = perfect),
-    ``error_rms`` (the law's feature RMS, normalized) and ``method``.
-    """
-    if method not in VELOCITY_METHODS:
-        raise ValueError(
-            f"unknown method {method!r}; expected one of {', '.join(VELOCITY_METHODS)}"
-        )
-    aligner = CorrespondenceFreeIBVS(desired, depth, gain=gain, dof=dof, subsample=True)
-    velocity = np.asarray(aligner.velocity(current), dtype=np.float64)
-    error_rms = float(aligner.error_rms)
-    if method != "correspondence-free":
-        aligned = np.asarray(aligner.aligned, dtype=np.float64)
-        law: Any
-        if method == "contour-normal":
-            law = NormalContourIBVS(desired, depth, gain=gain, dof=dof)
-            aligned = np.asarray(current, dtype=np.float64)
-        elif method == "ibvs":
-            law = IBVS(desired, depth, gain=gain, dof=dof)
-        elif method == "fourier-ibvs":
-            law = FourierIBVS(desired, depth, gain=gain, dof=dof)
-        else:
-            law = StraightLineServo(desired, depth, gain=gain, dof=dof)
-        velocity = np.asarray(law.velocity(aligned), dtype=np.float64)
-        error_rms = float(law.error_rms)
-    return {
-        "method": method,
-        "velocity": [float(v) for v in velocity],
-        "shift": int(aligner.shift),
-        "offset": float(aligner.offset),
-        "score": float(aligner.score),
-        "error_rms": error_rms,
-    }
+    """One control step between two extracted contours: :class:`ContourLaw` built for
+    ``desired`` and stepped once on ``current`` (see it for the methods and the result).
+    The correspondence is unknown; ``ibvs`` and ``fourier-ibvs``, which need it, raise a
+    ``ValueError`` naming the methods that can run."""
+    return ContourLaw(desired, method, depth=depth, gain=gain, dof=dof).step(current)
 
 
 # --------------------------------------------------------------------------------------------
 # The simulator's image sensor (features = "image")
 # --------------------------------------------------------------------------------------------
+
+#: From an image, the laws that register the current contour onto the desired one
+#: (straight-line, path-following, pbvs from the contour) get both contours sampled at
+#: this many times the target's N points (the law itself keeps N desired points): the
+#: registration's pose error from 640x480 renders fell from 1.1 mm median / 6.3 mm max
+#: at 128 points to 0.19 mm / 0.61 mm at 512 (docs/images.md).
+IMAGE_REGISTRATION_FACTOR = 4
 
 
 class ImageSensor:
@@ -743,9 +810,9 @@ class ImageSensor:
     Built from a scenario (its ``[camera]``, its ``[image]`` table or the
     defaults, and ``[noise] pixel_sigma`` mapped to grey levels by
     :func:`grey_noise_for_pixel_sigma`).  :meth:`measure` returns the extracted
-    contour as ``N`` normalized points listed from the image of target point 0
-    (:func:`anchor_contour`) and the true depth of the target plane along each of
-    their rays.
+    contour as ``N`` normalized points listed from where the extractor starts
+    (no correspondence with the target points) and the depth of the target plane
+    along each of their rays.
     """
 
     def __init__(self, scenario: Scenario) -> None:
@@ -823,12 +890,14 @@ class ImageSensor:
         self,
         cMo: npt.ArrayLike,
         contour: npt.ArrayLike,
-        anchor: npt.ArrayLike,
         rng: Optional[np.random.Generator] = None,
-    ) -> tuple[Array, Array]:
-        """Extracted points ``(N, 2)`` (listed from ``anchor``) and their plane depths.
+    ) -> Array:
+        """The extracted outline of the camera image at ``cMo``, normalized ``(M, 2)``.
 
-        Raises an :class:`ImageError` subclass if no single whole contour is found.
+        As a camera gives it: the sub-pixel polygon from wherever the extractor
+        starts it, no correspondence with the target points (:meth:`resampled`
+        gives the law's sampling).  Raises an :class:`ImageError` subclass if no
+        single whole contour is found.
         """
         image = self.render(cMo, contour, rng if self.noise > 0.0 else None)
         self.last_image = image
@@ -840,5 +909,11 @@ class ImageSensor:
             levels=(s.foreground, s.background),
         )
         normalized = np.asarray(self.intrinsics.pixels_to_normalized(found.points))
-        points = anchor_contour(normalized, anchor, self.n_points)
-        return points, plane_depths(cMo, points)
+        return _drop_duplicates(normalized)
+
+    def resampled(self, outline: npt.ArrayLike, n_points: int) -> Array:
+        """``outline`` resampled by arc length from its first point to ``n_points``
+        (0: :data:`IMAGE_REGISTRATION_FACTOR` times the target's N, the sampling that
+        the registering laws get)."""
+        n = n_points if n_points > 0 else IMAGE_REGISTRATION_FACTOR * self.n_points
+        return np.asarray(resample_contour(outline, n), dtype=np.float64)

@@ -61,7 +61,18 @@ METHODS = (
 )
 #: Methods whose law takes an ``[adaptive_gain]`` schedule.
 ADAPTIVE_GAIN_METHODS = ("ibvs", "fourier-ibvs", "correspondence-free")
-POSE_SOURCES = ("simulator", "homography")
+#: Where PBVS takes the camera pose: ``contour`` (the registration of the current onto
+#: the desired contour, no correspondence; the default), ``simulator`` (the true pose) or
+#: ``homography`` (the homography of the true point correspondence).
+POSE_SOURCES = ("contour", "simulator", "homography")
+#: How straight-line and path-following pair the current points with the desired
+#: ones: ``estimated`` (the contour registration; path following also takes its pose
+#: from it) or ``true`` (the simulator's correspondence, and its pose).
+CORRESPONDENCES = ("estimated", "true")
+#: Methods whose law compares points one to one and so needs a correspondence.
+CORRESPONDENCE_METHODS = ("straight-line", "path-following")
+#: Methods that run from an extracted contour (``features = "image"``).
+IMAGE_METHODS = ("correspondence-free", "straight-line", "path-following", "pbvs", "moments")
 SHAPES = ("circle", "ellipse", "rectangle", "star", "flower", "blob", "points")
 INTERACTIONS = ("desired", "current", "mean")
 DOF_NAMES = ("tx", "ty", "tz", "rx", "ry", "rz")
@@ -99,6 +110,7 @@ _TOP_KEYS = (
     "shift_method",
     "frequencies",
     "pose_source",
+    "correspondence",
     "camera",
     "target",
     "desired",
@@ -120,11 +132,12 @@ _PATH_KEYS = (
 )
 
 #: The method that each method-specific top-level key belongs to.
-_METHOD_ONLY = {
-    "rotation_gain": "straight-line",
-    "shift_method": "correspondence-free",
-    "frequencies": "fourier-ibvs",
-    "pose_source": "pbvs",
+_METHOD_ONLY: dict[str, tuple[str, ...]] = {
+    "rotation_gain": ("straight-line",),
+    "shift_method": ("correspondence-free",),
+    "frequencies": ("fourier-ibvs",),
+    "pose_source": ("pbvs",),
+    "correspondence": CORRESPONDENCE_METHODS,
 }
 
 Pose = tuple[float, float, float, float, float, float]
@@ -264,7 +277,8 @@ class Scenario:
     path: Optional[PathSpec] = None
     image: Optional[ImageSpec] = None
     adaptive_gain: Optional[tuple[float, float, float]] = None
-    pose_source: str = "simulator"
+    pose_source: str = "contour"
+    correspondence: str = "estimated"
     source: str = "<dict>"
 
     @property
@@ -714,9 +728,10 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
             f"characters: it names the output folder), got {name!r}",
         )
     method = top.choice("method", METHODS)
-    for key, owner in _METHOD_ONLY.items():
-        if top.has(key) and method != owner:
-            raise top.error(key, f"only allowed with method = '{owner}' (method is '{method}')")
+    for key, owners in _METHOD_ONLY.items():
+        if top.has(key) and method not in owners:
+            allowed = " or ".join(f"'{o}'" for o in owners)
+            raise top.error(key, f"only allowed with method = {allowed} (method is '{method}')")
 
     dof = _parse_dof(top)
     gain = top.number("gain", 0.5, minimum=0.0, what="a positive gain")
@@ -783,7 +798,33 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     path = _parse_path(top, method)
     image = _parse_image(top, features, pixel_sigma)
     adaptive_gain = _parse_adaptive_gain(top, method)
-    pose_source = top.choice("pose_source", POSE_SOURCES, "simulator")
+    pose_source = top.choice("pose_source", POSE_SOURCES, "contour")
+    correspondence = top.choice("correspondence", CORRESPONDENCES, "estimated")
+    if features == "image":
+        # From pixels nothing but the image reaches the law (docs/images.md).
+        if method not in IMAGE_METHODS:
+            raise top.error(
+                "method",
+                f"method '{method}' needs the point correspondence, which an image does not "
+                f"give; with features = 'image' use one of {', '.join(IMAGE_METHODS)}",
+            )
+        if correspondence == "true":
+            raise top.error(
+                "correspondence",
+                "'true' needs features = 'points' (an image gives no correspondence)",
+            )
+        if method == "pbvs" and pose_source != "contour":
+            raise top.error(
+                "pose_source",
+                f"'{pose_source}' uses the simulator's true pose or correspondence; with "
+                "features = 'image' use 'contour'",
+            )
+        if depth == "true":
+            raise top.error(
+                "depth",
+                "'true' reads the true current depths, which an image does not give; with "
+                "features = 'image' use 'desired' or a number",
+            )
 
     return Scenario(
         name=name,
@@ -811,6 +852,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         image=image,
         adaptive_gain=adaptive_gain,
         pose_source=pose_source,
+        correspondence=correspondence,
         source=source,
     )
 
@@ -855,7 +897,7 @@ def with_method(scenario: Scenario, method: str, name: Optional[str] = None) -> 
     """The same run with another method (e.g. IBVS on a correspondence-free start).
 
     Method-specific options that the new method does not take (``path``,
-    ``rotation_gain``, ``shift_method``, ``frequencies``, ``pose_source``,
+    ``rotation_gain``, ``shift_method``, ``frequencies``, ``pose_source``, ``correspondence``,
     ``adaptive_gain``: then ``gain`` = its ``at_infinity``) are dropped; the name
     becomes ``name`` or ``"<old name>--<method>"``.  Raises :class:`ScenarioError`
     for an unknown method or ``path-following`` without a path.
@@ -873,7 +915,10 @@ def with_method(scenario: Scenario, method: str, name: Optional[str] = None) -> 
         method=method,
         gain=gain,
         adaptive_gain=adaptive,
-        pose_source=scenario.pose_source if method == "pbvs" else "simulator",
+        pose_source=scenario.pose_source if method == "pbvs" else "contour",
+        correspondence=(
+            scenario.correspondence if method in CORRESPONDENCE_METHODS else "estimated"
+        ),
         name=name if name is not None else f"{scenario.name}--{method}",
         path=scenario.path if method == "path-following" else None,
         rotation_gain=scenario.rotation_gain if method == "straight-line" else None,

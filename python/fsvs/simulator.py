@@ -54,7 +54,7 @@ from ._fsvs import (
     se3_exp,
     so3_log,
 )
-from .scenario import DOF_NAMES, Scenario, ScenarioError
+from .scenario import CORRESPONDENCE_METHODS, DOF_NAMES, Scenario, ScenarioError
 from .targets import TargetError, make_target, object_points
 
 __all__ = [
@@ -195,6 +195,15 @@ class Measurement:
     pixels: Array
     visible: bool
     reason: str = ""
+    #: features = "image": what the law receives, the extracted contour resampled by arc
+    #: length from wherever the extractor starts it (no correspondence); None for
+    #: features = "points", where the law receives ``points``.
+    observed: Optional[Array] = None
+
+    @property
+    def law_input(self) -> Array:
+        """The contour given to the law: ``observed`` from an image, else ``points``."""
+        return self.points if self.observed is None else self.observed
 
 
 @dataclass
@@ -270,8 +279,10 @@ class SimulationResult:
     desired_velocities: Optional[Array] = None
     #: path following: whether a weight bound was active at each sample (T,).
     bound_active: Optional[npt.NDArray[np.bool_]] = None
-    #: pbvs: where the pose came from ("simulator" or "homography").
+    #: pbvs: where the pose came from ("contour", "simulator" or "homography").
     pose_source: Optional[str] = None
+    #: straight-line and path-following: "estimated" (the contour registration) or "true".
+    correspondence: Optional[str] = None
     scenario: Optional[Scenario] = field(default=None, repr=False)
 
     @property
@@ -304,6 +315,8 @@ class SimulationResult:
             }
         if self.pose_source is not None:
             data["pose_source"] = self.pose_source
+        if self.correspondence is not None:
+            data["correspondence"] = self.correspondence
         data["median_iteration_us"] = _finite_or_none(self.median_iteration_us)
         return data
 
@@ -403,6 +416,12 @@ class Simulator:
                 self._imaging = ImageSensor(scenario)
             except ImportError as err:
                 raise ScenarioError(scenario.source, "features", str(err)) from None
+        #: whether the law registers the current contour onto the desired one (then, from
+        #: an image, it gets the denser sampling of IMAGE_REGISTRATION_FACTOR x N points).
+        self._registers = scenario.method in ("straight-line", "path-following") or (
+            scenario.method == "pbvs" and scenario.pose_source == "contour"
+        )
+        self._desired_outline: Optional[Array] = None
         self.scenario = scenario
         camera = scenario.camera
         self._focal = np.array([camera.fx, camera.fy])
@@ -426,11 +445,29 @@ class Simulator:
                 f"expected the whole target in front of the desired camera and inside the image; "
                 f"{desired.reason}",
             )
-        #: desired points and depths with the true correspondence (row n = target point n).
+        #: desired points and depths with the true correspondence (row n = target point n),
+        #: for the metrics and the laws that take the true correspondence.
         #: (``points`` is ``true_points`` without noise; features = "image": the contour
-        #: extracted from the rendered desired image, listed from target point 0.)
+        #: extracted from the rendered desired image, listed from the image of target
+        #: point 0 for the metrics only.)
         self.desired = desired.points
         self.desired_depths = desired.depths
+        #: the desired contour and depths as a law that finds the correspondence itself
+        #: sees them before the listing offset (features = "image": the extracted contour
+        #: from where the extractor starts it, N points, and the depths of the desired
+        #: plane along its rays); see :attr:`listed_desired`.
+        self._law_desired = desired.law_input
+        self._law_desired_depths = desired.depths
+        #: features = "image", laws that register: the desired outline resampled to
+        #: :data:`IMAGE_REGISTRATION_FACTOR` x N points, the registration's model.
+        self.registration_model: Optional[Array] = None
+        if self._imaging is not None:
+            from .imaging import plane_depths
+
+            if self._registers:
+                self.registration_model = self._imaging.resampled(self._desired_outline, 0)
+                self._law_desired = self._imaging.resampled(self._desired_outline, self.n_points)
+            self._law_desired_depths = plane_depths(self.cdMo, self._law_desired)
         self._front_side = self._side(self.cdMo)
         if scenario.start_cMo is not None:
             self.start_cMo = pose_to_matrix(np.array(scenario.start_cMo))
@@ -466,6 +503,9 @@ class Simulator:
         depth: Union[float, Array] = (
             float(s.depth) if isinstance(s.depth, float) else self.desired_depths
         )
+        law_depth: Union[float, Array] = (
+            float(s.depth) if isinstance(s.depth, float) else self._law_desired_depths
+        )
         try:
             if s.method in ("straight-line", "path-following") and s.interaction != "desired":
                 raise ScenarioError(
@@ -495,8 +535,13 @@ class Simulator:
                     dof=dof,
                     adaptive_gain=adaptive,
                 )
+            # The desired depths in the order of the listed desired contour.
+            shifted_depth = (
+                law_depth if isinstance(law_depth, float) else np.roll(law_depth, -self.offset)
+            )
+            model = self.registration_model
+            estimated = s.correspondence == "estimated"
             if s.method == "correspondence-free":
-                shifted_depth = depth if isinstance(depth, float) else np.roll(depth, -self.offset)
                 if self._imaging is not None:  # features = "image": see docs/images.md
                     if adaptive is not None:
                         raise ScenarioError(
@@ -520,6 +565,13 @@ class Simulator:
                 )
             if s.method == "pbvs":
                 normal, distance = self.desired_plane
+                if s.pose_source == "contour":
+                    return PBVS(
+                        gain=gain,
+                        dof=dof,
+                        plane=(normal, distance),
+                        desired=self.listed_desired if model is None else model,
+                    )
                 return PBVS(gain=gain, dof=dof, plane=(normal, distance))
             if s.method == "moments":
                 if s.depth != "desired":
@@ -542,7 +594,13 @@ class Simulator:
                 )
             if s.method == "straight-line":
                 return StraightLineServo(
-                    self.desired, depth, gain=s.gain, rotation_gain=s.rotation_gain, dof=dof
+                    self.listed_desired if estimated else self.desired,
+                    shifted_depth if estimated else depth,
+                    gain=s.gain,
+                    rotation_gain=s.rotation_gain,
+                    dof=dof,
+                    correspondence="registration" if estimated else "given",
+                    model=model,
                 )
             if s.method == "path-following":
                 if tuple(s.dof) != DOF_NAMES:
@@ -551,14 +609,16 @@ class Simulator:
                     )
                 assert s.path is not None and self.waypoint_matrices is not None
                 return PathFollowingServo(
-                    self.desired,
-                    depth,
+                    self.listed_desired if estimated else self.desired,
+                    shifted_depth if estimated else depth,
                     self.waypoint_matrices,
                     gain=s.gain,
                     reach_tolerance_m=s.path.reach_tolerance_m,
                     reach_tolerance_deg=s.path.reach_tolerance_deg,
                     regularization=s.path.regularization,
                     weight_bounds=s.path.weight_bounds,
+                    correspondence="registration" if estimated else "given",
+                    model=model,
                 )
         except (NotImplementedError, AttributeError) as err:
             raise self._method_error(err) from None
@@ -580,10 +640,13 @@ class Simulator:
     def listed_desired(self) -> Array:
         """The desired contour as listed for the law: ``roll(desired, -sample_offset)``.
 
-        Only ``correspondence-free`` gets this listing; every other method gets
-        :attr:`desired` (the true correspondence).
+        Every law that finds the correspondence itself gets this listing
+        (``correspondence-free``, ``moments``, ``pbvs`` from the contour, and
+        ``straight-line`` / ``path-following`` with ``correspondence = "estimated"``);
+        ``ibvs``, ``fourier-ibvs`` and ``correspondence = "true"`` get :attr:`desired`
+        (the true correspondence).
         """
-        return np.roll(self.desired, -self.offset, axis=0)
+        return np.roll(self._law_desired, -self.offset, axis=0)
 
     # -- one sample ---------------------------------------------------------------------------
 
@@ -595,8 +658,9 @@ class Simulator:
 
         ``features = "image"``: ``points`` is the contour extracted from the rendered
         camera image (with ``noise``, the seeded image noise), resampled to N points by
-        arc length and listed from the image of target point 0, and ``depths`` are
-        the true depths of the target plane along their rays; ``true_points`` and
+        arc length from wherever the extractor starts it (no correspondence), and
+        ``depths`` are the depths of the target plane along their rays (given to a
+        law only at the desired pose); ``true_points`` and
         ``pixels`` stay the projected target points, which decide ``visible``.  A
         failed extraction (no single whole contour) makes ``visible`` False, and
         ``points`` are then the projected points.  See ``docs/images.md``.
@@ -630,17 +694,26 @@ class Simulator:
                 reason = f"{int(np.sum(outside))} point(s) outside the image"
         measured = points
         measured_depths = depths
+        observed: Optional[Array] = None
         if self._imaging is not None:
             if visible:
-                from .imaging import ImageError
+                from .imaging import ImageError, anchor_contour, plane_depths
 
                 rng = self.rng if noise else None
                 try:
-                    measured, measured_depths = self._imaging.measure(
-                        cMo, self.contour, points[0], rng
-                    )
+                    outline = self._imaging.measure(cMo, self.contour, rng)
                 except ImageError as err:
                     visible, reason = False, f"contour extraction failed: {err}"
+                else:
+                    if self._front_side is None:  # the desired view
+                        self._desired_outline = outline
+                    # the metrics' listing (the image of target point 0) ...
+                    measured = anchor_contour(outline, points[0], self.n_points)
+                    measured_depths = plane_depths(cMo, measured)
+                    # ... and the law's: where the extractor starts
+                    observed = self._imaging.resampled(
+                        outline, 0 if self._registers else self.n_points
+                    )
         elif noise and self.scenario.pixel_sigma > 0.0:
             sigma = self.scenario.pixel_sigma / self._focal
             measured = points + self.rng.normal(0.0, 1.0, size=points.shape) * sigma
@@ -652,6 +725,7 @@ class Simulator:
             pixels=pixels,
             visible=visible,
             reason=reason,
+            observed=observed,
         )
 
     @staticmethod
@@ -673,18 +747,22 @@ class Simulator:
     def control(self, measurement: Measurement) -> tuple[Array, int]:
         """The law's raw velocity screw for a measurement and the call's wall time (ns)."""
         s = self.scenario
-        current = measurement.points
+        current = measurement.law_input
         law = self.law
         try:
             start = time.perf_counter_ns()
             if s.method == "path-following":
-                cdMc = self.cdMo @ invert_pose(measurement.cMo)
-                velocity = law.velocity(current, cdMc)
+                if s.correspondence == "estimated":  # the pose from the contour
+                    velocity = law.velocity(current)
+                else:
+                    velocity = law.velocity(current, self.cdMo @ invert_pose(measurement.cMo))
             elif s.method == "straight-line":
                 velocity = law.velocity(current)
             elif s.method == "pbvs":
-                if s.pose_source == "homography":
-                    pbvs: Any = law  # fsvs.PBVS
+                pbvs: Any = law  # fsvs.PBVS
+                if s.pose_source == "contour":
+                    velocity = pbvs.velocity_from_contour(current)
+                elif s.pose_source == "homography":
                     velocity = pbvs.velocity_from_points(current, self.desired)
                 else:
                     velocity = law.velocity(self.cdMo @ invert_pose(measurement.cMo))
@@ -944,6 +1022,7 @@ class Simulator:
             cosines=np.asarray(cosines, dtype=np.float64) if s.method == "path-following" else None,
             **self._path_arrays(path_samples),
             pose_source=s.pose_source if s.method == "pbvs" else None,
+            correspondence=s.correspondence if s.method in CORRESPONDENCE_METHODS else None,
             scenario=s,
         )
 

@@ -11,6 +11,8 @@
 //! * [`geometry`]: SE(3)/SO(3) exponential and logarithm, projection, homographies;
 //! * [`interaction`]: the point interaction matrix, pseudo-inverses, DOF masks;
 //! * [`moments`]: region moments of a contour, Tahri–Chaumette features and their interaction matrix;
+//! * [`correspondence`]: the alignment step (given, shift search or registration) of the laws
+//!   that compare points one to one;
 //! * [`registration`]: homography and pose between two contours without correspondences;
 //! * [`rotation`]: the Fourier–Taylor rotation estimate (paper §3.2, Algorithm 2);
 //! * [`laws`]: the control laws (IBVS, Fourier IBVS, correspondence-free IBVS,
@@ -24,6 +26,7 @@
 
 pub mod camera;
 pub mod contour;
+pub mod correspondence;
 pub mod descriptors;
 pub mod geometry;
 pub mod image;

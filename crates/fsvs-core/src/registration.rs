@@ -56,6 +56,22 @@ use crate::Point2;
 /// Most candidate shifts a registration refines (the shift search's candidates).
 pub const MAX_CANDIDATES: usize = MAX_RERANK;
 
+/// Relative band within which the candidate refined from a prior homography is
+/// kept over the best one ([`ContourRegistration::register_near`]): its mean
+/// squared residual at most `(1 + PRIOR_BAND)` times the best one's. From an
+/// image the twins of a symmetric shape leave only the extraction's noise, whose
+/// mean square varies by up to ±50 % between twins (the 5-petal flower at
+/// 640×480: 2.0e-5 to 3.6e-5 RMS), so the plain tie band (5 %) picks a twin at
+/// random frame by frame; a wrong optimum of an asymmetric shape leaves its
+/// shape mismatch, many times the noise.
+pub const PRIOR_BAND: f64 = 9.0;
+
+/// Absolute part of the prior's band (mean squared residual in the Hartley frame):
+/// the Gauss–Newton stops when a step moves the homography by less than 1e-8 of the
+/// contour's size, which leaves up to about 1e-16 where the best one reached
+/// rounding level (projected points).
+pub const PRIOR_FLOOR: f64 = 1e-14;
+
 /// Errors of the registration and of the contour pose.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum RegistrationError {
@@ -177,6 +193,10 @@ pub struct Registration {
     pub rotation: f64,
     /// Whether the current contour runs the other way round than the desired one.
     pub reversed: bool,
+    /// Whether the candidate refined from the caller's prior homography was within
+    /// its band ([`ContourRegistration::register_near`]): then the result is that
+    /// candidate, or the same twin found from the shift search with a lower residual.
+    pub tracked: bool,
 }
 
 /// One segment of the current polyline in normalized (Hartley) coordinates.
@@ -420,6 +440,20 @@ impl ContourRegistration {
     /// Registers `current` (any length from 8 to [`MAX_POINTS`], any start, either
     /// orientation) onto the desired contour.
     pub fn register(&mut self, current: &[Point2]) -> Result<Registration, RegistrationError> {
+        self.register_near(current, None)
+    }
+
+    /// Registers `current` as [`register`](Self::register) does and, with a
+    /// `prior` homography (the last frame's, in a servo loop or a tracker), also
+    /// refines from it; that candidate is kept when its mean squared residual is
+    /// within [`PRIOR_BAND`] of the best one's (`Registration::tracked`). This
+    /// keeps a symmetric shape's twin from frame to frame instead of letting the
+    /// extraction noise pick one; without a usable prior it is `register`.
+    pub fn register_near(
+        &mut self,
+        current: &[Point2],
+        prior: Option<&Matrix3<f64>>,
+    ) -> Result<Registration, RegistrationError> {
         if current.len() > MAX_POINTS {
             return Err(ContourError::CountTooLarge {
                 max: MAX_POINTS,
@@ -518,16 +552,70 @@ impl ContourRegistration {
             let rotation = (hm[(1, 0)] - hm[(0, 1)]).atan2(hm[(0, 0)] + hm[(1, 1)]);
             *slot = Some((r, rotation, s));
         }
+        // The candidate from the prior homography, seeded at the work point nearest
+        // to the image of desired[0].
+        let mut tracked: Option<(Refined, f64, usize)> = None;
+        if let Some(h0) = prior.and_then(|p| self.hartley(p, &tc)) {
+            if let Some((p0, _)) = map(&h0, self.dn[0]) {
+                let s = self
+                    .work
+                    .iter()
+                    .map(|&w| {
+                        let q = apply(&tc, w);
+                        (q[0] - p0[0]).powi(2) + (q[1] - p0[1]).powi(2)
+                    })
+                    .enumerate()
+                    .fold(
+                        (0, f64::INFINITY),
+                        |b, (i, d)| if d < b.1 { (i, d) } else { b },
+                    )
+                    .0;
+                for m in 0..n {
+                    self.nearest[m] = self.seg_of_work[(m + s) % n];
+                }
+                refined += 1;
+                // never abandoned: it is judged against the best one only at the end; a
+                // prior far off can slide into a degenerate homography that folds the
+                // desired contour onto a piece of the current one (a small point-to-curve
+                // residual): such a candidate is dropped
+                if let Some(r) = self.refine(h0, f64::INFINITY).filter(|r| self.covers(&r.h)) {
+                    if r.cost < best_cost {
+                        best_cost = r.cost;
+                        self.best_nearest.copy_from_slice(&self.nearest);
+                    }
+                    let hm = self.denormalize(&r.h, &tc_inv);
+                    let rotation = (hm[(1, 0)] - hm[(0, 1)]).atan2(hm[(0, 0)] + hm[(1, 1)]);
+                    tracked = Some((r, rotation, s));
+                }
+            }
+        }
         if !best_cost.is_finite() {
             return Err(RegistrationError::NoHomography);
         }
-        // Tie rule on the final mean squared residual; the smallest rotation wins.
+        // Tie rule on the final mean squared residual; the smallest rotation wins,
+        // unless the prior's candidate is within its band.
         let limit = best_cost * (1.0 + self.options.tie_tolerance) + 1e-20;
         let tied = results
             .iter()
             .flatten()
             .map(|&(r, rot, s)| ((r, rot, s), r.cost));
         let (chosen, ties) = smallest_rotation(tied, limit, |c| c.1);
+        let in_band = tracked
+            .as_ref()
+            .is_some_and(|t| t.0.cost <= best_cost * (1.0 + PRIOR_BAND) + PRIOR_FLOOR);
+        // the prior's candidate replaces the chosen one when it is another twin; when
+        // it found the same one, the chosen (lower) residual is kept
+        let other_twin = match (&tracked, &chosen) {
+            (Some(t), Some(c)) => {
+                (t.1 - c.1 + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI
+            }
+            _ => f64::INFINITY,
+        }
+        .abs()
+            > 1e-3;
+        let keep_prior = in_band && other_twin;
+        let chosen = if keep_prior { tracked } else { chosen };
         let (r, rotation, s) = chosen.ok_or(RegistrationError::NoHomography)?;
         let cost = if r.cost == best_cost {
             self.nearest.copy_from_slice(&self.best_nearest);
@@ -579,13 +667,48 @@ impl ContourRegistration {
             candidates: refined,
             rotation,
             reversed,
+            tracked: in_band,
         })
     }
 
-    /// The homography of the cyclic correspondence `desired[m] ↔ work[(m + s) mod N]`
-    /// (the shift search's projective fit), in the Hartley frames (`h₈ = 1`).
-    fn initial(&self, s: usize, tc: &Matrix3<f64>) -> Option<[f64; 8]> {
-        let h = self.estimator.projective_homography(s)?;
+    /// Whether the desired contour mapped by `h` (Hartley frames) encloses about the
+    /// current contour's area (a ratio within 1/2 to 2), as every homography between
+    /// two views of the same outline does; a degenerate one folds it onto a piece.
+    fn covers(&self, h: &[f64; 8]) -> bool {
+        let mut mapped = 0.0;
+        let mut first: Option<Point2> = None;
+        let mut last: Option<Point2> = None;
+        for d in &self.dn {
+            let Some((p, _)) = map(h, *d) else {
+                return false;
+            };
+            if let Some(q) = last {
+                mapped += q[0] * p[1] - q[1] * p[0];
+            } else {
+                first = Some(p);
+            }
+            last = Some(p);
+        }
+        if let (Some(a), Some(b)) = (last, first) {
+            mapped += a[0] * b[1] - a[1] * b[0];
+        }
+        let current: f64 = self
+            .segs
+            .iter()
+            .map(|sg| {
+                sg.a[0] * (sg.a[1] + sg.e[1] * sg.len) - sg.a[1] * (sg.a[0] + sg.e[0] * sg.len)
+            })
+            .sum();
+        let ratio = mapped / current;
+        ratio.is_finite() && (0.5..=2.0).contains(&ratio)
+    }
+
+    /// A homography `current ∝ H·desired` (normalized image coordinates) in the
+    /// Hartley frames with `h₈ = 1`; `None` if it is not finite or `h₃₃` vanishes.
+    fn hartley(&self, h: &Matrix3<f64>, tc: &Matrix3<f64>) -> Option<[f64; 8]> {
+        if !h.iter().all(|v| v.is_finite()) {
+            return None;
+        }
         let td_inv = self.td.try_inverse()?;
         let hn = tc * h * td_inv;
         let w = hn[(2, 2)];
@@ -603,6 +726,13 @@ impl ContourRegistration {
             hn[(2, 0)],
             hn[(2, 1)],
         ])
+    }
+
+    /// The homography of the cyclic correspondence `desired[m] ↔ work[(m + s) mod N]`
+    /// (the shift search's projective fit), in the Hartley frames (`h₈ = 1`).
+    fn initial(&self, s: usize, tc: &Matrix3<f64>) -> Option<[f64; 8]> {
+        let h = self.estimator.projective_homography(s)?;
+        self.hartley(&h, tc)
     }
 
     /// `H` in normalized image coordinates from the Hartley-frame parameters.

@@ -7,6 +7,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use fsvs_core::contour::resample;
+use fsvs_core::correspondence::Correspondence;
 use fsvs_core::geometry::{pose_to_matrix, project_points};
 use fsvs_core::interaction::{Depths, DofMask};
 use fsvs_core::laws::{
@@ -156,8 +157,16 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
         (RotationSource::Fourier, all),
         (RotationSource::Homography, all),
     ] {
-        let mut law =
-            StraightLineServo::new(&d, zdesired.clone(), 0.5, None, dof, source, None, None)?;
+        let mut law = StraightLineServo::new(
+            &d,
+            zdesired.clone(),
+            0.5,
+            None,
+            dof,
+            source,
+            Correspondence::Given,
+            None,
+        )?;
         report.push((
             format!("straight-line {source:?}"),
             allocations(|| {
@@ -171,9 +180,31 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
             None,
             dof,
             source,
-            Some(ShiftMethod::Affine),
+            Correspondence::Shift(ShiftMethod::Affine),
             None,
         )?;
+        report.push((
+            format!("straight-line {source:?} + shift"),
+            allocations(|| {
+                assert!(law.velocity(&rolled).is_ok());
+            }),
+        ));
+        let mut law = StraightLineServo::new(
+            &d,
+            zdesired.clone(),
+            0.5,
+            None,
+            dof,
+            source,
+            Correspondence::default(),
+            None,
+        )?;
+        report.push((
+            format!("straight-line {source:?} + registration"),
+            allocations(|| {
+                assert!(law.velocity(&rolled).is_ok());
+            }),
+        ));
         report.push((
             format!("straight-line {source:?} + shift"),
             allocations(|| {
@@ -187,7 +218,13 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
     report.push((
         "path-following".into(),
         allocations(|| {
-            assert!(law.velocity(&c, &pose).is_ok());
+            assert!(law.velocity(&c, Some(&pose)).is_ok());
+        }),
+    ));
+    report.push((
+        "path-following, pose from the contour".into(),
+        allocations(|| {
+            assert!(law.velocity(&c, None).is_ok());
         }),
     ));
     let bounded = PathOptions {
@@ -198,7 +235,7 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
     report.push((
         "path-following bounded".into(),
         allocations(|| {
-            assert!(law.velocity(&c, &pose).is_ok());
+            assert!(law.velocity(&c, Some(&pose)).is_ok());
         }),
     ));
     let mut law = Ibvs::new(&d, zdesired, 0.5, InteractionMode::Desired, all, 1e-6)?;

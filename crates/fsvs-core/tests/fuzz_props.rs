@@ -12,6 +12,7 @@
 // Test code: a failed expectation is a test failure.
 #![allow(clippy::expect_used, clippy::panic, clippy::unwrap_used)]
 
+use fsvs_core::correspondence::Correspondence;
 use fsvs_core::interaction::{Depths, DofMask};
 use fsvs_core::laws::{
     CorrespondenceFreeIbvs, FourierIbvs, Ibvs, InteractionMode, MomentsServo, PathFollowingServo,
@@ -216,7 +217,7 @@ proptest! {
         }
         if let Ok(mut law) = PathFollowingServo::new(&case.desired, z, &[], PathOptions::default()) {
             let pose = nalgebra::Matrix4::identity();
-            if let Ok(v) = law.velocity(&case.current, &pose) {
+            if let Ok(v) = law.velocity(&case.current, Some(&pose)) {
                 prop_assert!(finite(&v), "PathFollowing {v:?}");
                 prop_assert!(law.desired_velocity().iter().all(|x| x.is_finite()));
             }
@@ -236,7 +237,11 @@ proptest! {
         }
         let d = dof(s);
         for source in [RotationSource::Fourier, RotationSource::Homography] {
-            let shift = if s % 3 == 0 { Some(method(s)) } else { None };
+            let shift = match s % 3 {
+                0 => Correspondence::Shift(method(s)),
+                1 => Correspondence::default(),
+                _ => Correspondence::Given,
+            };
             if let Ok(mut law) =
                 StraightLineServo::new(&case.desired, z.clone(), 0.5, None, d, source, shift, None)
             {

@@ -9,6 +9,7 @@
 
 use fsvs_core::camera::{CameraError, CameraIntrinsics};
 use fsvs_core::contour::{self, ContourError};
+use fsvs_core::correspondence::Correspondence;
 use fsvs_core::geometry::{self, GeometryError};
 use nalgebra::Vector3;
 
@@ -186,13 +187,13 @@ fn path_following_rejects_a_pose_whose_desired_twist_overflows() {
         .expect("a valid law");
     let r = geometry::so3_exp(&Vector3::new(0.3, -0.2, 1.0));
     let far = compose(&r, &Vector3::new(f64::MAX, f64::MAX, f64::MAX));
-    match law.velocity(&current, &far) {
+    match law.velocity(&current, Some(&far)) {
         Err(PathError::NonFiniteTwist { waypoint: 0, .. }) => {}
         other => panic!("expected NonFiniteTwist, got {other:?}"),
     }
     // a far but representable pose still gives a finite velocity
     let ok = compose(&r, &Vector3::new(1e100, 0.0, 0.0));
-    let v = law.velocity(&current, &ok).expect("finite");
+    let v = law.velocity(&current, Some(&ok)).expect("finite");
     assert!(v.iter().all(|x| x.is_finite()));
     assert!(law.desired_velocity().iter().all(|x| x.is_finite()));
 }
@@ -288,7 +289,7 @@ fn homography_of_huge_points_is_an_error_not_a_hang() {
             None,
             DofMask::all(),
             RotationSource::Homography,
-            None,
+            Correspondence::Given,
             None,
         )
         .expect("a valid law");

@@ -313,3 +313,29 @@ where
 pub fn vec_to_py<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_slice(py, v)
 }
+
+/// The alignment of a law from its keyword arguments: ``correspondence`` =
+/// ``"registration"`` (the default when neither is given), ``"shift"`` (the shift
+/// search with ``shift_method``, default ``"affine"``) or ``"given"`` (points already
+/// in the desired order); ``shift_method`` alone means ``"shift"``.
+pub fn correspondence(
+    correspondence: Option<&str>,
+    shift_method: Option<&str>,
+) -> PyResult<fsvs_core::correspondence::Correspondence> {
+    use fsvs_core::correspondence::Correspondence;
+    use fsvs_core::shift::ShiftMethod;
+    let method = shift_method
+        .map(|s| s.parse::<ShiftMethod>())
+        .transpose()
+        .map_err(|e| crate::errors::ShiftError::new_err(e.to_string()))?;
+    match (correspondence, method) {
+        (None, None) => Ok(Correspondence::default()),
+        (None | Some("shift"), m) => Ok(Correspondence::Shift(m.unwrap_or(ShiftMethod::Affine))),
+        (Some(name), None) => name
+            .parse::<Correspondence>()
+            .map_err(|e| crate::errors::LawError::new_err(format!("correspondence: {e}"))),
+        (Some(name), Some(_)) => Err(crate::errors::LawError::new_err(format!(
+            "shift_method applies to correspondence=\"shift\" only, got correspondence={name:?}"
+        ))),
+    }
+}

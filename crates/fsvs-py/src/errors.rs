@@ -203,6 +203,7 @@ impl ToPyErr for CoreLawError {
             CoreLawError::Rotation(e) => e.to_py(),
             CoreLawError::Geometry(e) => e.to_py(),
             CoreLawError::Moment(e) => e.to_py(),
+            CoreLawError::Registration(e) => e.to_py(),
             other => LawError::new_err(other.to_string()),
         }
     }

@@ -15,7 +15,13 @@ use crate::errors::{MapPyErr, PathError};
 /// ``waypoints``: camera poses in the desired camera frame ``(M, 4, 4)`` (``cdMc``), visited
 /// in order, then the goal. ``reach_tolerance_m`` / ``reach_tolerance_deg``: when to
 /// advance. ``regularization``: rho relative to ``trace(M M^T)/6``. ``weight_bounds``:
-/// optional ``(lo, hi)`` with ``lo <= 1 <= hi``.
+/// optional ``(lo, hi)`` with ``lo <= 1 <= hi``. ``correspondence``: how the current
+/// contour is aligned with ``desired`` (``"registration"``, the default, needs none;
+/// ``"shift"``; ``"given"``: the points are in the order of ``desired``), as for
+/// :class:`StraightLineServo`. The camera pose is given to :meth:`velocity` or, when
+/// omitted, estimated from the same registration and the target plane fitted to the
+/// desired points at their depths. ``model``: a denser sampling of the desired outline to
+/// register onto, as for :class:`StraightLineServo`.
 #[pyclass(module = "fsvs", name = "PathFollowingServo")]
 pub struct PathFollowingServo {
     inner: core::PathFollowingServo,
@@ -24,7 +30,7 @@ pub struct PathFollowingServo {
 #[pymethods]
 impl PathFollowingServo {
     #[new]
-    #[pyo3(signature = (desired, depth, waypoints, gain = 0.5, reach_tolerance_m = 0.005, reach_tolerance_deg = 1.0, regularization = 1e-8, weight_bounds = None, rcond = 1e-6))]
+    #[pyo3(signature = (desired, depth, waypoints, gain = 0.5, reach_tolerance_m = 0.005, reach_tolerance_deg = 1.0, regularization = 1e-8, weight_bounds = None, rcond = 1e-6, correspondence = None, model = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         desired: &Bound<'_, PyAny>,
@@ -36,6 +42,8 @@ impl PathFollowingServo {
         regularization: f64,
         weight_bounds: Option<(f64, f64)>,
         rcond: f64,
+        correspondence: Option<&str>,
+        model: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
@@ -52,26 +60,57 @@ impl PathFollowingServo {
             regularization,
             weight_bounds,
             rcond,
+            correspondence: crate::convert::correspondence(correspondence, None)?,
         };
-        Ok(Self {
-            inner: core::PathFollowingServo::new(&d, z, &w, opts).py_err()?,
-        })
+        let mut inner = core::PathFollowingServo::new(&d, z, &w, opts).py_err()?;
+        if let Some(m) = model {
+            inner
+                .set_registration_model(&points(m, "model")?)
+                .py_err()?;
+        }
+        Ok(Self { inner })
     }
 
-    /// Velocity screw ``(6,)`` for the current points ``(N, 2)`` (order of desired) at the
-    /// camera pose ``cdMc`` (4x4, camera in the desired frame).
+    /// Velocity screw ``(6,)`` for the current contour ``(M, 2)`` at the camera pose
+    /// ``cdMc`` (4x4, camera in the desired frame; ``None``: estimated from the contour,
+    /// see :attr:`pose`).
     #[allow(non_snake_case)]
+    #[pyo3(signature = (current, cdMc = None))]
     fn velocity<'py>(
         &mut self,
         py: Python<'py>,
         current: &Bound<'py, PyAny>,
-        cdMc: &Bound<'py, PyAny>,
+        cdMc: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = points(current, "current")?;
-        let m = matrix4(cdMc, "cdMc")?;
+        let m = cdMc.map(|m| matrix4(m, "cdMc")).transpose()?;
         let inner = &mut self.inner;
-        let v = py.detach(|| inner.velocity(&c, &m)).py_err()?;
+        let v = py.detach(|| inner.velocity(&c, m.as_ref())).py_err()?;
         Ok(vec_to_py(py, &v))
+    }
+
+    /// The camera pose ``cdMc`` ``(4, 4)`` used by the last :meth:`velocity` call (given or
+    /// estimated from the contour).
+    #[getter]
+    fn pose<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        matrix_to_py(py, self.inner.pose())
+    }
+    /// The last shift of the alignment (0 with ``correspondence="given"``).
+    #[getter]
+    fn shift(&self) -> usize {
+        self.inner.shift()
+    }
+    /// The correspondence in use: ``"registration"``, ``"shift"`` or ``"given"``.
+    #[getter]
+    fn correspondence(&self) -> &'static str {
+        self.inner.correspondence().name()
+    }
+    /// The target plane in the desired frame ``(nx, ny, nz, d)`` fitted to the desired
+    /// points at their depths (unit normal, metres).
+    #[getter]
+    fn plane<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let (n, d) = self.inner.plane();
+        vec_to_py(py, &[n.x, n.y, n.z, d])
     }
 
     /// The matrix ``M`` ``(6, 2N)`` of the weighted law at ``current``: ``v = M @ w``.

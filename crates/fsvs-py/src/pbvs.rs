@@ -14,7 +14,10 @@ use crate::errors::MapPyErr;
 ///
 /// ``plane``: ``(normal (3,), distance)`` of the object plane in the desired camera
 /// frame (metres), needed by :meth:`velocity_from_points` (pose from the homography
-/// of corresponded points). ``dof``: actuated axes (others get 0).
+/// of corresponded points) and :meth:`velocity_from_contour`. ``desired``: the desired
+/// contour ``(N, 2)`` for :meth:`velocity_from_contour` (the pose from the contour
+/// registration, no correspondence; ``correspondence`` as for
+/// :class:`StraightLineServo`). ``dof``: actuated axes (others get 0).
 #[pyclass(module = "fsvs", name = "PBVS")]
 pub struct Pbvs {
     inner: core::Pbvs,
@@ -23,11 +26,13 @@ pub struct Pbvs {
 #[pymethods]
 impl Pbvs {
     #[new]
-    #[pyo3(signature = (gain = 0.5, dof = None, plane = None))]
+    #[pyo3(signature = (gain = 0.5, dof = None, plane = None, desired = None, correspondence = None))]
     fn new(
         gain: f64,
         dof: Option<&Bound<'_, PyAny>>,
         plane: Option<(Bound<'_, PyAny>, f64)>,
+        desired: Option<&Bound<'_, PyAny>>,
+        correspondence: Option<&str>,
     ) -> PyResult<Self> {
         let mask = crate::convert::dof_list(dof)?;
         let pl = match plane {
@@ -37,9 +42,14 @@ impl Pbvs {
             }
             None => None,
         };
-        Ok(Self {
-            inner: core::Pbvs::new(gain, mask, pl).py_err()?,
-        })
+        let mut inner = core::Pbvs::new(gain, mask, pl).py_err()?;
+        let mode = crate::convert::correspondence(correspondence, None)?;
+        if let Some(d) = desired {
+            inner
+                .set_desired_contour(&points(d, "desired")?, mode)
+                .py_err()?;
+        }
+        Ok(Self { inner })
     }
 
     /// Velocity screw ``(6,)`` for the camera pose ``cdMc`` ``(4, 4)`` (desired frame).
@@ -68,6 +78,25 @@ impl Pbvs {
         let inner = &mut self.inner;
         let v = py.detach(|| inner.velocity_from_points(&c, &d)).py_err()?;
         Ok(vec_to_py(py, &v))
+    }
+
+    /// Velocity screw ``(6,)`` with the pose from the current contour ``(M, 2)`` alone:
+    /// registered onto ``desired`` (no correspondence) and decomposed with ``plane``.
+    fn velocity_from_contour<'py>(
+        &mut self,
+        py: Python<'py>,
+        current: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let c = points(current, "current")?;
+        let inner = &mut self.inner;
+        let v = py.detach(|| inner.velocity_from_contour(&c)).py_err()?;
+        Ok(vec_to_py(py, &v))
+    }
+
+    /// The last shift of the contour alignment (0 before :meth:`velocity_from_contour`).
+    #[getter]
+    fn shift(&self) -> usize {
+        self.inner.shift()
     }
 
     /// The pose ``cdMc`` ``(4, 4)`` used by the last call.

@@ -22,7 +22,8 @@ use crate::errors::{MapPyErr, RegistrationError};
 /// candidate; ``candidates``: candidates refined; ``ties``: candidates that ended equally
 /// good (a symmetric shape: the smallest rotation was taken); ``rotation_deg``: the
 /// in-plane rotation implied by ``H``; ``reversed``: the current contour runs the other
-/// way round.
+/// way round; ``tracked``: the candidate refined from the ``prior`` homography of
+/// :meth:`ContourRegistration.register` was kept.
 #[pyclass(module = "fsvs", name = "Registration", frozen)]
 pub struct Registration {
     /// Sample index of the image of desired[0].
@@ -49,6 +50,9 @@ pub struct Registration {
     /// Whether current runs the other way round.
     #[pyo3(get)]
     pub reversed: bool,
+    /// Whether the prior's candidate was kept.
+    #[pyo3(get)]
+    pub tracked: bool,
     h: [[f64; 3]; 3],
 }
 
@@ -88,6 +92,7 @@ impl Registration {
             candidates: r.candidates,
             rotation_deg: r.rotation.to_degrees(),
             reversed: r.reversed,
+            tracked: r.tracked,
             h: [
                 [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
                 [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
@@ -153,10 +158,24 @@ impl ContourRegistration {
     }
 
     /// Registers ``current`` ``(M, 2)`` (any length >= 8, any start, either orientation).
-    fn register(&mut self, py: Python<'_>, current: &Bound<'_, PyAny>) -> PyResult<Registration> {
+    ///
+    /// ``prior``: a homography ``(3, 3)`` near the answer (the last frame's, in a loop):
+    /// the candidate refined from it is kept when its mean squared residual is within
+    /// ``1 + PRIOR_BAND`` (10x) of the best one's and it does not fold the contour, so that
+    /// a symmetric shape keeps its twin from frame to frame (``Registration.tracked``).
+    #[pyo3(signature = (current, prior = None))]
+    fn register(
+        &mut self,
+        py: Python<'_>,
+        current: &Bound<'_, PyAny>,
+        prior: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Registration> {
         let c = points(current, "current")?;
+        let prior = prior.map(|p| matrix3(p, "prior")).transpose()?;
         let inner = &mut self.inner;
-        let r = py.detach(|| inner.register(&c)).py_err()?;
+        let r = py
+            .detach(|| inner.register_near(&c, prior.as_ref()))
+            .py_err()?;
         Ok(Registration::from_core(&r))
     }
 

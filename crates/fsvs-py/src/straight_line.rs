@@ -1,7 +1,6 @@
 //! Bindings: the straight-line (decoupled) servo.
 
 use fsvs_core::laws::{self as core, RotationSource};
-use fsvs_core::shift::ShiftMethod;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
@@ -16,8 +15,17 @@ use crate::errors::{LawError, MapPyErr};
 /// homography decomposed with the desired plane (``"homography"``), both expressed in
 /// the camera frame so that the camera centre moves on the straight line.
 /// ``estimator="auto"``: homography when rx, ry and rz are all actuated, else fourier
-/// (the paper's 5-DOF case ``dof=["tx","ty","tz","rx","rz"]``). ``shift_method``: estimate
-/// the correspondence first (None: ``current`` is given in the order of ``desired``).
+/// (the paper's 5-DOF case ``dof=["tx","ty","tz","rx","rz"]``).
+///
+/// ``correspondence``: how the current contour is aligned with ``desired`` before each
+/// step. ``"registration"`` (default): the contour registration, no correspondence
+/// needed (``current`` may have any length, start and orientation: an extracted
+/// contour); ``"shift"``: the cyclic shift search (``shift_method``, default
+/// ``"affine"``; same N); ``"given"``: ``current`` is already in the order of
+/// ``desired`` (a simulator's true correspondence, which a camera does not have).
+/// ``model``: with the registration, a denser sampling ``(M, 2)`` of the desired outline
+/// to register onto (the homography then maps ``desired``): an extracted desired contour
+/// resampled to, say, 512 points registers far more accurately than at N = 128.
 #[pyclass(module = "fsvs", name = "StraightLineServo")]
 pub struct StraightLineServo {
     inner: core::StraightLineServo,
@@ -26,7 +34,7 @@ pub struct StraightLineServo {
 #[pymethods]
 impl StraightLineServo {
     #[new]
-    #[pyo3(signature = (desired, depth, gain = 0.5, rotation_gain = None, dof = None, estimator = "auto", shift_method = None, frequencies = None))]
+    #[pyo3(signature = (desired, depth, gain = 0.5, rotation_gain = None, dof = None, estimator = "auto", shift_method = None, frequencies = None, correspondence = None, model = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         desired: &Bound<'_, PyAny>,
@@ -37,32 +45,28 @@ impl StraightLineServo {
         estimator: &str,
         shift_method: Option<&str>,
         frequencies: Option<&Bound<'_, PyAny>>,
+        correspondence: Option<&str>,
+        model: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let mask = crate::convert::dof_list(dof)?;
         let source = RotationSource::parse(estimator, &mask).py_err()?;
         let frequencies = crate::convert::opt_count(frequencies, "frequencies", LawError::new_err)?;
-        let sm = shift_method
-            .map(|s| s.parse::<ShiftMethod>())
-            .transpose()
-            .py_err()?;
-        Ok(Self {
-            inner: core::StraightLineServo::new(
-                &d,
-                z,
-                gain,
-                rotation_gain,
-                mask,
-                source,
-                sm,
-                frequencies,
-            )
-            .py_err()?,
-        })
+        let sm = crate::convert::correspondence(correspondence, shift_method)?;
+        let mut inner =
+            core::StraightLineServo::new(&d, z, gain, rotation_gain, mask, source, sm, frequencies)
+                .py_err()?;
+        if let Some(m) = model {
+            inner
+                .set_registration_model(&points(m, "model")?)
+                .py_err()?;
+        }
+        Ok(Self { inner })
     }
 
-    /// Velocity screw ``(6,)`` for the current points ``(N, 2)``.
+    /// Velocity screw ``(6,)`` for the current contour ``(M, 2)`` (``M = N`` unless the
+    /// correspondence is ``"registration"``).
     fn velocity<'py>(
         &mut self,
         py: Python<'py>,
@@ -89,6 +93,16 @@ impl StraightLineServo {
     #[getter]
     fn shift(&self) -> usize {
         self.inner.shift()
+    }
+    /// The correspondence in use: ``"registration"``, ``"shift"`` or ``"given"``.
+    #[getter]
+    fn correspondence(&self) -> &'static str {
+        self.inner.correspondence().name()
+    }
+    /// The last aligned current contour ``(N, 2)`` (in the order of ``desired``).
+    #[getter]
+    fn aligned<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        crate::convert::points_to_py(py, self.inner.aligned())
     }
     /// The rotation estimator in use: ``"fourier"`` or ``"homography"``.
     #[getter]

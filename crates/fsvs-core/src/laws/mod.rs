@@ -22,6 +22,7 @@ use crate::contour::ContourError;
 use crate::geometry::GeometryError;
 use crate::interaction::{DofMask, InteractionError};
 use crate::moments::MomentError;
+use crate::registration::RegistrationError;
 use crate::rotation::RotationError;
 use crate::shift::ShiftError;
 use crate::Twist;
@@ -65,6 +66,9 @@ pub enum LawError {
     /// Geometry failure (warp, homography).
     #[error(transparent)]
     Geometry(#[from] GeometryError),
+    /// Registration failure (the alignment of a law without given correspondence).
+    #[error(transparent)]
+    Registration(#[from] RegistrationError),
     /// Moment failure (degenerate region, bad parameters).
     #[error(transparent)]
     Moment(#[from] MomentError),

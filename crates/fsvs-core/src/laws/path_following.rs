@@ -14,11 +14,18 @@
 //! bounds `lo ≤ w ≤ hi` are enforced by an active-set loop (variables that
 //! leave the box are clamped and the rest re-solved). The waypoint advances
 //! when the camera is within the position and angle tolerances.
+//!
+//! The current contour is aligned with the desired one first
+//! ([`PathOptions::correspondence`], default: the contour registration), and
+//! the camera pose `dMc` is either given (a simulator, a tracker) or estimated
+//! from the same registration with the target plane fitted to the desired
+//! points at their depths ([`Aligner::pose`]).
 
-use nalgebra::{DMatrix, Matrix4, Matrix6, Vector6};
+use nalgebra::{DMatrix, Matrix4, Matrix6, Vector3, Vector6};
 use thiserror::Error;
 
 use super::{FourierIbvs, InteractionMode, LawError};
+use crate::correspondence::{fit_plane, Aligner, Correspondence};
 use crate::geometry::{check_pose, so3_log, split, GeometryError};
 use crate::interaction::{Depths, DofMask};
 use crate::{Point2, Twist};
@@ -79,6 +86,9 @@ pub struct PathOptions {
     pub weight_bounds: Option<(f64, f64)>,
     /// Relative singular-value threshold of `J_F⁺`.
     pub rcond: f64,
+    /// How the current contour is aligned with the desired one (default: the
+    /// registration; [`Correspondence::Given`] for points already in order).
+    pub correspondence: Correspondence,
 }
 
 impl Default for PathOptions {
@@ -90,6 +100,7 @@ impl Default for PathOptions {
             regularization: 1e-8,
             weight_bounds: None,
             rcond: 1e-6,
+            correspondence: Correspondence::default(),
         }
     }
 }
@@ -98,6 +109,10 @@ impl Default for PathOptions {
 #[derive(Debug, Clone)]
 pub struct PathFollowingServo {
     law: FourierIbvs,
+    aligner: Aligner,
+    /// The target plane in the desired frame (unit normal, distance in metres).
+    plane: (Vector3<f64>, f64),
+    pose: Matrix4<f64>,
     waypoints: Vec<Matrix4<f64>>,
     index: usize,
     opts: PathOptions,
@@ -144,6 +159,15 @@ impl PathFollowingServo {
         for w in waypoints {
             check_pose(w, "waypoints")?;
         }
+        let pts3: Vec<Vector3<f64>> = desired
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let z = depth.at(i);
+                Vector3::new(p[0] * z, p[1] * z, z)
+            })
+            .collect();
+        let aligner = Aligner::new(desired, opts.correspondence).map_err(LawError::from)?;
         let law = FourierIbvs::new(
             desired,
             depth,
@@ -157,8 +181,12 @@ impl PathFollowingServo {
         let n2 = 2 * law.len();
         let mut wps = waypoints.to_vec();
         wps.push(Matrix4::identity());
+        let plane = fit_plane(&pts3)?;
         Ok(Self {
             law,
+            aligner,
+            plane,
+            pose: Matrix4::identity(),
             waypoints: wps,
             index: 0,
             opts,
@@ -238,12 +266,42 @@ impl PathFollowingServo {
         self.law.is_empty()
     }
 
-    /// Fills `M` (6 × 2N) for `current`: column `j` is `−λ·P[:, j]·e_j`.
+    /// The camera pose `dMc` used by the last [`velocity`](Self::velocity) call
+    /// (given, or estimated from the contour).
+    pub fn pose(&self) -> &Matrix4<f64> {
+        &self.pose
+    }
+
+    /// The last shift of the alignment (0 with a given correspondence).
+    pub fn shift(&self) -> usize {
+        self.aligner.shift()
+    }
+
+    /// How the current contour is aligned.
+    pub fn correspondence(&self) -> Correspondence {
+        self.aligner.mode()
+    }
+
+    /// Registers the current contour onto `model`, a (denser) sampling of the
+    /// desired outline, instead of the desired points ([`Aligner::set_model`]).
+    pub fn set_registration_model(&mut self, model: &[Point2]) -> Result<(), PathError> {
+        self.aligner.set_model(model).map_err(LawError::from)?;
+        Ok(())
+    }
+
+    /// The target plane in the desired frame fitted to the desired points at
+    /// their depths: unit normal and distance (metres).
+    pub fn plane(&self) -> (Vector3<f64>, f64) {
+        self.plane
+    }
+
+    /// Aligns `current` and fills `M` (6 × 2N): column `j` is `−λ·P[:, j]·e_j`.
     pub fn compute_weight_matrix(
         &mut self,
         current: &[Point2],
     ) -> Result<&DMatrix<f64>, PathError> {
-        self.law.compute_error(current)?;
+        let aligned = self.aligner.align(current).map_err(LawError::from)?;
+        self.law.compute_error(aligned)?;
         let p = self
             .law
             .pinv_desired()
@@ -279,15 +337,25 @@ impl PathFollowingServo {
         )
     }
 
-    /// The velocity screw for `current` (same order as `desired`) at the camera
-    /// pose `d_m_c` (camera in the desired frame, from the simulator or an estimator).
+    /// The velocity screw for `current` at the camera pose `d_m_c` (camera in
+    /// the desired frame). `None` estimates the pose from the contour (the
+    /// alignment's homography and the desired plane); a given pose comes from
+    /// outside (a simulator, a tracker).
     pub fn velocity(
         &mut self,
         current: &[Point2],
-        d_m_c: &Matrix4<f64>,
+        d_m_c: Option<&Matrix4<f64>>,
     ) -> Result<Twist, PathError> {
-        check_pose(d_m_c, "cdMc")?;
+        if let Some(m) = d_m_c {
+            check_pose(m, "cdMc")?;
+        }
         self.compute_weight_matrix(current)?;
+        self.pose = match d_m_c {
+            Some(m) => *m,
+            None => self.aligner.pose(&self.plane.0, self.plane.1)?,
+        };
+        let pose = self.pose;
+        let d_m_c = &pose;
         let last = self.waypoints.len() - 1;
         while self.index < last {
             let (_, dist, ang) = self.twist_to(d_m_c, &self.waypoints[self.index]);

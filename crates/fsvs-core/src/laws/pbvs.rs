@@ -3,6 +3,7 @@
 use nalgebra::{Matrix3, Matrix4, Vector3};
 
 use super::{check_gain, check_twist, LawError};
+use crate::correspondence::{Aligner, Correspondence};
 use crate::geometry::{
     check_pose, decompose_homography, estimate_homography, so3_log, split, GeometryError,
 };
@@ -19,7 +20,9 @@ use crate::{Point2, Twist};
 /// Units: metres, radians, m/s, rad/s.
 ///
 /// The pose comes from outside (a simulator, a tracker) through
-/// [`velocity`](Self::velocity), or from the image through
+/// [`velocity`](Self::velocity), from the contour alone through
+/// [`velocity_from_contour`](Self::velocity_from_contour) (registration, no
+/// correspondence), or from corresponded points through
 /// [`velocity_from_points`](Self::velocity_from_points): the homography
 /// between corresponded current and desired points, decomposed with the
 /// object plane known in the desired frame (`nᵀ·P = d`).
@@ -28,6 +31,7 @@ pub struct Pbvs {
     gain: f64,
     dof: DofMask,
     plane: Option<(Vector3<f64>, f64)>,
+    aligner: Option<Aligner>,
     pose: Matrix4<f64>,
 }
 
@@ -52,8 +56,42 @@ impl Pbvs {
             gain,
             dof,
             plane: plane.map(|(n, d)| (n / n.norm(), d)),
+            aligner: None,
             pose: Matrix4::identity(),
         })
+    }
+
+    /// The desired contour for [`velocity_from_contour`](Self::velocity_from_contour)
+    /// and how the current contour is aligned with it (default: the registration).
+    pub fn set_desired_contour(
+        &mut self,
+        desired: &[Point2],
+        correspondence: Correspondence,
+    ) -> Result<(), LawError> {
+        self.aligner = Some(Aligner::new(desired, correspondence)?);
+        Ok(())
+    }
+
+    /// The velocity from the current contour alone: the pose `cdMc` from the
+    /// alignment with the desired contour (the registration's homography by
+    /// default, no correspondence) and the desired plane.
+    pub fn velocity_from_contour(&mut self, current: &[Point2]) -> Result<Twist, LawError> {
+        let (n, d) = self.plane.ok_or(LawError::MissingInput(
+            "velocity_from_contour needs the object plane in the desired frame (plane=...)",
+        ))?;
+        let aligner = self.aligner.as_mut().ok_or(LawError::MissingInput(
+            "velocity_from_contour needs the desired contour (desired=...)",
+        ))?;
+        aligner.align(current)?;
+        self.pose = aligner.pose(&n, d)?;
+        let (r, t) = split(&self.pose);
+        self.law(&r, &t)
+    }
+
+    /// The last shift of the contour alignment (0 before the first call or
+    /// without a desired contour).
+    pub fn shift(&self) -> usize {
+        self.aligner.as_ref().map_or(0, Aligner::shift)
     }
 
     /// The gain λ (1/s).

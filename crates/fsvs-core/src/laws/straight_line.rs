@@ -24,11 +24,11 @@ use std::str::FromStr;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::{check_gain, check_twist, masked_lstsq, LawError};
-use crate::contour::{check_points, check_same_length, validate};
-use crate::geometry::{decompose_homography, estimate_homography, so3_log, warp_rotation_into};
+use crate::contour::validate;
+use crate::correspondence::{fit_plane, Aligner, Correspondence};
+use crate::geometry::{decompose_homography, so3_log, warp_rotation_into};
 use crate::interaction::{point_rows, Depths, DofMask};
 use crate::rotation::{Axes, RotationEstimator, RotationModel, RotationOptions};
-use crate::shift::{ShiftEstimator, ShiftMethod};
 use crate::{Point2, Twist};
 
 /// How the straight-line servo estimates the rotation.
@@ -74,13 +74,12 @@ pub struct StraightLineServo {
     source: RotationSource,
     rot: RotationEstimator,
     rot_opts: RotationOptions,
-    shift: Option<ShiftEstimator>,
+    aligner: Aligner,
     l_t: DMatrix<f64>,
     a_work: DMatrix<f64>,
     rhs: DVector<f64>,
     normal: Vector3<f64>,
     distance: f64,
-    aligned: Vec<Point2>,
     derotated: Vec<Point2>,
     rotation: Matrix3<f64>,
     last_shift: usize,
@@ -91,9 +90,10 @@ impl StraightLineServo {
     /// A servo to `desired` at depths `depth`.
     ///
     /// `gain` is the translation gain λ_t, `rotation_gain` λ_ω (default λ_t);
-    /// `shift_method` = Some(..) estimates the correspondence first (no given
-    /// correspondences); `frequencies` limits the Fourier–Taylor fit to the
-    /// lowest |k|.
+    /// `correspondence` says how the current contour is aligned with the desired
+    /// one before each step (default: the registration, any number of points; see
+    /// [`crate::correspondence`]); `frequencies` limits the Fourier–Taylor fit to
+    /// the lowest |k|.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         desired: &[Point2],
@@ -102,7 +102,7 @@ impl StraightLineServo {
         rotation_gain: Option<f64>,
         dof: DofMask,
         source: RotationSource,
-        shift_method: Option<ShiftMethod>,
+        correspondence: Correspondence,
         frequencies: Option<usize>,
     ) -> Result<Self, LawError> {
         validate(desired, "desired")?;
@@ -137,10 +137,7 @@ impl StraightLineServo {
             initial: None,
             record_history: false,
         };
-        let shift = match shift_method {
-            Some(m) => Some(ShiftEstimator::new(desired, m)?),
-            None => None,
-        };
+        let aligner = Aligner::new(desired, correspondence)?;
         Ok(Self {
             n,
             desired: desired.to_vec(),
@@ -154,13 +151,12 @@ impl StraightLineServo {
                 r
             },
             rot_opts,
-            shift,
+            aligner,
             l_t,
             a_work: DMatrix::zeros(2 * n, 6),
             rhs: DVector::zeros(2 * n),
             normal,
             distance,
-            aligned: vec![[0.0; 2]; n],
             derotated: vec![[0.0; 2]; n],
             rotation: Matrix3::identity(),
             last_shift: 0,
@@ -215,6 +211,22 @@ impl StraightLineServo {
         self.last_shift
     }
 
+    /// How the current contour is aligned.
+    pub fn correspondence(&self) -> Correspondence {
+        self.aligner.mode()
+    }
+
+    /// Registers the current contour onto `model`, a (denser) sampling of the
+    /// desired outline, instead of the desired points ([`Aligner::set_model`]).
+    pub fn set_registration_model(&mut self, model: &[Point2]) -> Result<(), LawError> {
+        Ok(self.aligner.set_model(model)?)
+    }
+
+    /// The last aligned current contour (`N` points, in the desired listing).
+    pub fn aligned(&self) -> &[Point2] {
+        self.aligner.aligned()
+    }
+
     /// RMS point error of the last call against the desired contour (aligned).
     pub fn error_rms(&self) -> f64 {
         (self.error_sq / self.n as f64).sqrt()
@@ -222,31 +234,21 @@ impl StraightLineServo {
 
     /// The velocity screw for `current`.
     pub fn velocity(&mut self, current: &[Point2]) -> Result<Twist, LawError> {
-        check_same_length(current, "current", &self.desired, "desired")?;
-        check_points(current, "current")?;
         let n = self.n;
-        match self.shift.as_mut() {
-            Some(est) => {
-                let s = est.estimate(current)?.shift;
-                self.last_shift = s;
-                for m in 0..n {
-                    self.aligned[m] = current[(m + s) % n];
-                }
-            }
-            None => self.aligned.copy_from_slice(current),
-        }
-        self.error_sq = self
-            .aligned
+        let aligned = self.aligner.align(current)?;
+        self.error_sq = aligned
             .iter()
             .zip(&self.desired)
             .map(|(a, d)| (a[0] - d[0]).powi(2) + (a[1] - d[1]).powi(2))
             .sum();
+        self.last_shift = self.aligner.shift();
         let mut v = [0.0; 6];
         match self.source {
             RotationSource::Fourier => {
-                let est = self.rot.estimate(&self.aligned, &self.rot_opts)?;
+                let aligned = self.aligner.aligned();
+                let est = self.rot.estimate(aligned, &self.rot_opts)?;
                 self.rotation = est.matrix;
-                warp_rotation_into(&self.aligned, &self.rotation, &mut self.derotated)?;
+                warp_rotation_into(aligned, &self.rotation, &mut self.derotated)?;
                 // A = L_t·R̂ (2N×3), padded to 6 columns with the rotation columns masked out.
                 let r = self.rotation;
                 for row in 0..2 * n {
@@ -279,7 +281,7 @@ impl StraightLineServo {
                 }
             }
             RotationSource::Homography => {
-                let h = estimate_homography(&self.aligned, &self.desired)?;
+                let h = self.aligner.homography()?;
                 let (c_r_d, c_t_d) = decompose_homography(&h, &self.normal, self.distance)?;
                 self.rotation = c_r_d.transpose();
                 // camera centre in the desired frame, then the velocity in the camera frame
@@ -301,30 +303,4 @@ impl StraightLineServo {
         check_twist(&v, "straight-line servo")?;
         Ok(v)
     }
-}
-
-/// Least-squares plane `nᵀP = d` through 3D points (unit `n` with `d > 0`).
-fn fit_plane(points: &[Vector3<f64>]) -> Result<(Vector3<f64>, f64), LawError> {
-    let c = points.iter().fold(Vector3::zeros(), |a, p| a + p) / points.len().max(1) as f64;
-    let mut cov = Matrix3::zeros();
-    for p in points {
-        let d = p - c;
-        cov += d * d.transpose();
-    }
-    let eig = nalgebra::SymmetricEigen::new(cov);
-    let i = eig.eigenvalues.imin();
-    let mut n: Vector3<f64> = eig.eigenvectors.column(i).into_owned();
-    let mut d = n.dot(&c);
-    if d < 0.0 {
-        n = -n;
-        d = -d;
-    }
-    if !(d > 0.0 && d.is_finite()) {
-        return Err(LawError::Geometry(
-            crate::geometry::GeometryError::Homography(
-                "the desired points and depths do not define a plane in front of the camera".into(),
-            ),
-        ));
-    }
-    Ok((n, d))
 }
