@@ -130,30 +130,43 @@ fn bench_laws(cr: &mut Criterion) {
                 b.iter(|| law.velocity(black_box(c), None))
             });
         }
-        for (name, src) in [
-            ("straight_line_fourier", RotationSource::Fourier),
-            ("straight_line_homography", RotationSource::Homography),
+        // given: the aligned contour; registered: the contour registration on the
+        // current contour as listed (the default of the laws)
+        for (name, src, mode, input) in [
+            (
+                "straight_line_fourier",
+                RotationSource::Fourier,
+                Correspondence::Given,
+                &aligned,
+            ),
+            (
+                "straight_line_homography",
+                RotationSource::Homography,
+                Correspondence::Given,
+                &aligned,
+            ),
+            (
+                "straight_line_registered",
+                RotationSource::Homography,
+                Correspondence::default(),
+                &c,
+            ),
         ] {
             if n > 4096 {
                 continue;
             }
-            let law = StraightLineServo::new(
-                &d,
-                depth.clone(),
-                0.5,
-                None,
-                all,
-                src,
-                Correspondence::Given,
-                None,
-            );
+            let law = StraightLineServo::new(&d, depth.clone(), 0.5, None, all, src, mode, None);
             if let Some(mut law) = ok(law, name, n) {
-                g.bench_with_input(BenchmarkId::new(name, n), &aligned, |b, c| {
+                g.bench_with_input(BenchmarkId::new(name, n), input, |b, c| {
                     b.iter(|| law.velocity(black_box(c)))
                 });
             }
         }
-        let law = PathFollowingServo::new(&d, depth.clone(), &[], PathOptions::default());
+        let given = PathOptions {
+            correspondence: Correspondence::Given,
+            ..PathOptions::default()
+        };
+        let law = PathFollowingServo::new(&d, depth.clone(), &[], given);
         if let Some(mut law) = ok(law, "path_following", n) {
             let pose = pose_to_matrix(&[0.03, -0.02, -0.15, 8.0, -6.0, 20.0]).unwrap_or_default();
             g.bench_with_input(BenchmarkId::new("path_following", n), &aligned, |b, c| {

@@ -147,6 +147,17 @@ INVALID = [
         replace_line(SMALL, "gain = 1.5", "gain = 1.5\n[override.camera]\nfx = -1.0"),
         "override.camera.fx",
     ),
+    ("unknown variant", replace_line(SMALL, '"ibvs", ', '"straight-line:truth", '), "methods"),
+    (
+        "override correspondence without its methods",
+        replace_line(SMALL, "gain = 1.5", 'correspondence = "true"'),
+        "override.correspondence",
+    ),
+    (
+        "image features with ibvs",
+        replace_line(SMALL, "gain = 1.5", 'features = "image"'),
+        "methods",
+    ),
 ]
 
 
@@ -684,3 +695,48 @@ def test_optional_names(tmp_path: Path) -> None:
     text = SMALL.replace('name = "small"\n', "")
     campaign: Optional[Any] = load_campaign(write(tmp_path, text, "my-campaign.toml"))
     assert campaign is not None and campaign.name == "my-campaign"
+
+
+@pytest.mark.parametrize(("k", "n"), [(0, 10), (3, 10), (10, 10), (96, 100), (500, 1000), (1, 3)])
+def test_wilson_interval_solves_its_defining_equation(k: int, n: int) -> None:
+    """Each bound p0 solves (k/n - p0)^2 = z^2 p0 (1 - p0) / n (or is 0 or 1 at k = 0, n)."""
+    from fsvs.campaign import wilson_interval
+
+    z = 1.959964
+    low, high = wilson_interval(k, n)
+    assert 0.0 <= low <= k / n <= high <= 1.0
+    for bound in (low, high):
+        if bound in (0.0, 1.0) and k in (0, n):
+            continue
+        want = z * z * bound * (1 - bound) / n
+        assert (k / n - bound) ** 2 == pytest.approx(want, rel=1e-9, abs=1e-12)
+    if k == 0:
+        assert low == 0.0 and high == pytest.approx(z * z / (n + z * z))
+    assert all(math.isnan(v) for v in wilson_interval(0, 0))
+
+
+def test_read_trials_gives_back_the_tables(tmp_path: Path) -> None:
+    from fsvs.campaign import read_trials
+
+    text = (
+        SMALL.replace(
+            'methods = ["ibvs", "correspondence-free"]',
+            'methods = ["straight-line", "straight-line:true"]',
+        )
+        .replace("trials = 6", "trials = 4")
+        .replace("tilt_deg = [0.0, 35.0]", "tilt_deg = [0.0, 20.0]")
+    )
+    text = text.replace("inplane_deg = [-150.0, 150.0]", "inplane_deg = [-60.0, 60.0]")
+    text = text.replace("[0.0, 0.3]", "[0.0, 0.0]")
+    campaign = load_campaign(write(tmp_path, text))
+    result = run_campaign(campaign, workers=1)
+    result.write(tmp_path, plots=False)
+    again = read_trials(campaign, tmp_path / "trials.csv")
+    assert again.markdown() == result.markdown()
+    # the variant ran with the simulator's truth, the method without it, same starts
+    rows = {(r["trial"], r["method"]): r for r in result.trials}
+    for t in range(4):
+        a, b = rows[(t, "straight-line")], rows[(t, "straight-line:true")]
+        assert a["status"] == b["status"]
+        assert abs(a["max_line_deviation_m"] - b["max_line_deviation_m"]) < 1e-6
+    assert any(r["status"] == "converged" for r in result.trials)

@@ -209,6 +209,16 @@ def test_reproduce(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
         assert json.loads((out / extra / "result.json").read_text())["method"] == "ibvs"
     for figure in ("compare-fig2-fig3.png", "compare-fig4.png", "compare-fig5.png"):
         assert (out / figure).exists() and figure in report
+    # Figs. 2 and 4 without correspondences: the estimated runs converge like the true ones
+    assert "## Without correspondences (Figs. 2 and 4)" in report
+    for name in cli.CORRESPONDENCE_FREE_RUNS:
+        for suffix in ("true", "offset", "image"):
+            data = json.loads((out / f"{name}--{suffix}" / "result.json").read_text())
+            assert data["status"] == "converged", (name, suffix)
+            assert data["final_translation_error_m"] < 2e-3
+            if "waypoints" in data:
+                assert data["waypoints"]["reached"] == data["waypoints"]["total"]
+                assert data["waypoints"]["max_path_deviation_m"] < 0.015
 
 
 def test_version_prints_the_package_version(capsys: pytest.CaptureFixture[str]) -> None:

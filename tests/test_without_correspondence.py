@@ -249,3 +249,65 @@ def test_path_following_from_images_reaches_every_waypoint() -> None:
     assert result.status == "converged", result.stop_reason
     assert data["waypoints"]["reached"] == data["waypoints"]["total"] == 2
     assert data["waypoints"]["max_path_deviation_m"] < 0.015
+
+
+# --------------------------------------------------------------------------------------------
+# Symmetric targets: a correspondence-free law may reach a twin of the goal
+# --------------------------------------------------------------------------------------------
+
+
+def test_symmetry_twins_of_the_built_in_shapes() -> None:
+    from fsvs import targets
+    from fsvs.simulator import symmetry_twins
+
+    flower = symmetry_twins(targets.flower(100, 0.08, petals=5))
+    assert [k for k, _ in flower] == [0, 20, 40, 60, 80]
+    np.testing.assert_allclose([t for _, t in flower], np.radians([0, 72, 144, 216, 288]))
+    # brute force: each twin maps the polygon onto its rolled self
+    c = targets.flower(100, 0.08, petals=5)
+    for k, theta in flower:
+        r = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+        np.testing.assert_allclose(c @ r.T, np.roll(c, -k, axis=0), atol=1e-12)
+    assert len(symmetry_twins(targets.star(100, 0.08))) == 5
+    assert len(symmetry_twins(targets.rectangle(100, 0.08))) == 2
+    assert len(symmetry_twins(targets.blob(100, 0.08, 3))) == 1
+    # sampled without the symmetry (128 points of a 5-petal flower): no twin of its points
+    assert len(symmetry_twins(targets.flower(128, 0.08, petals=5))) == 1
+
+
+def test_a_flower_seen_half_a_turn_away_converges_at_a_twin() -> None:
+    data = builtin("paper-fig5-correspondence-free", method="straight-line")
+    data["target"] = {"shape": "flower", "n_points": 100, "size": 0.08}
+    data["start"] = {"cdMc": [0.02, -0.01, -0.1, 8.0, -5.0, 150.0]}
+    estimated = run(data)
+    assert estimated.status == "converged", estimated.stop_reason
+    twin = estimated.to_dict()["goal_twin"]
+    assert twin["shift"] in (20, 40, 60, 80)
+    # the nearest twin, 144 deg about the target normal: the camera turns by about 6 deg
+    # about its axis (plus the tilt it removes), not by 150
+    assert twin["rotation_deg"] in (pytest.approx(144.0), pytest.approx(216.0))
+    turn = estimated.poses[0][:3, :3].T @ estimated.poses[-1][:3, :3]
+    assert np.degrees(np.linalg.norm(fsvs.so3_log(turn))) < 12.0
+    assert estimated.final_translation_error_m < 1e-4
+    assert estimated.final_rotation_error_deg < 0.01
+    assert estimated.path_length_m < 0.2
+    # with the true correspondence the camera must turn 150 deg to the one goal
+    truth = run(dict(data, correspondence="true"))
+    assert truth.to_dict().get("goal_twin") is None
+
+
+def test_moments_from_images_take_the_current_plane_from_the_contour() -> None:
+    """The moment law's mean interaction needs the current plane: from an image it comes
+    from the contour registration's pose, not from the simulator."""
+    data = blob_start(method="moments", features="image")
+    data["start"] = {"cdMc": [0.03, 0.02, -0.1, 8.0, 5.0, 30.0]}
+    sim = Simulator(scenario_from_dict(data))
+    m = sim.measure()
+    from fsvs.simulator import inverse_depth_plane
+
+    estimated = np.array(sim._current_plane(m))
+    true = np.array(inverse_depth_plane(m.cMo))
+    np.testing.assert_allclose(estimated, true, rtol=0, atol=2e-3 * np.abs(true).max())
+    result = run(data)
+    assert result.status == "converged", result.stop_reason
+    assert result.final_translation_error_m < 1e-3

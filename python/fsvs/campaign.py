@@ -54,6 +54,7 @@ from .scenario import (
 from .simulator import _progress_bar
 
 __all__ = [
+    "METHOD_VARIANTS",
     "SUMMARY_COLUMNS",
     "TRIAL_COLUMNS",
     "Campaign",
@@ -64,11 +65,14 @@ __all__ = [
     "campaign_from_dict",
     "load_campaign",
     "plot_success_rate",
+    "read_trials",
     "run_campaign",
     "sample_start",
     "sample_starts",
+    "split_method",
     "start_matrix",
     "trial_scenario_dict",
+    "wilson_interval",
 ]
 
 Array = npt.NDArray[np.float64]
@@ -105,6 +109,8 @@ SUMMARY_COLUMNS = (
     "runs",
     "converged",
     "success_rate",
+    "success_ci_low",
+    "success_ci_high",
     "median_iterations",
     "p95_iterations",
     "median_final_translation_error_m",
@@ -147,6 +153,24 @@ _NOT_OVERRIDABLE = {
 }
 #: Methods that cannot run in a campaign (they need more than a start).
 _NOT_CAMPAIGN_METHODS = {"path-following": "it needs waypoints relative to a fixed start"}
+#: Method variants a campaign can list beside the methods, ``<method>:<variant>``: the
+#: method with the scenario key that reads the simulator's truth, for comparison with
+#: the default (correspondence-free) form from the same starts.
+METHOD_VARIANTS: dict[str, tuple[str, str, str]] = {
+    "straight-line:true": ("straight-line", "correspondence", "true"),
+    "pbvs:simulator": ("pbvs", "pose_source", "simulator"),
+    "pbvs:homography": ("pbvs", "pose_source", "homography"),
+}
+
+
+def split_method(label: str) -> tuple[str, dict[str, str]]:
+    """A campaign's method label as (scenario method, scenario keys of its variant)."""
+    if label in METHOD_VARIANTS:
+        method, key, value = METHOD_VARIANTS[label]
+        return method, {key: value}
+    return label, {}
+
+
 _STATUSES = ("converged", "max_iterations", "target_lost", "diverged", "error")
 #: Candidate blob seeds tried per trial with random_blob_seed (a seed whose radius is
 #: not positive everywhere is skipped).
@@ -281,6 +305,7 @@ def _resolve_base(top: _Table, source: str) -> Path:
 def _parse_methods(top: _Table) -> tuple[str, ...]:
     value = top.raw("methods")
     known = tuple(m for m in _scenario.METHODS if m not in _NOT_CAMPAIGN_METHODS)
+    known += tuple(METHOD_VARIANTS)
     what = f"a non-empty array of distinct method names from {', '.join(known)}"
     if not isinstance(value, (list, tuple)) or not value:
         raise top.error("methods", f"expected {what}, got {_type_name(value)}")
@@ -327,13 +352,16 @@ def _shape_target(base_target: Mapping[str, Any], shape: str) -> dict[str, Any]:
     return target
 
 
-def _method_data(data: Mapping[str, Any], method: str) -> dict[str, Any]:
-    """``data`` with ``method`` set and the method-specific keys of other methods dropped."""
+def _method_data(data: Mapping[str, Any], label: str) -> dict[str, Any]:
+    """``data`` with the method of ``label`` (a method or a :data:`METHOD_VARIANTS` entry)
+    set, the method-specific keys of other methods dropped and the variant's key set."""
+    method, variant = split_method(label)
     out = {k: copy.deepcopy(v) for k, v in data.items()}
     out["method"] = method
-    for key, owner in _scenario._METHOD_ONLY.items():
-        if owner != method:
+    for key, owners in _scenario.METHOD_ONLY.items():
+        if method not in owners:
             out.pop(key, None)
+    out.update(variant)
     out.pop("path", None)
     if method not in _scenario.ADAPTIVE_GAIN_METHODS:
         schedule = out.pop("adaptive_gain", None)
@@ -471,10 +499,12 @@ def campaign_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Campa
                     str(key), f"cannot be overridden: {_NOT_OVERRIDABLE[key]}"
                 )
         override_table.check_keys(allowed)
-        for key, owner in _scenario._METHOD_ONLY.items():
-            if key in override_table.data and owner not in methods:
+        used = {split_method(m)[0] for m in methods}
+        for key, owners in _scenario.METHOD_ONLY.items():
+            if key in override_table.data and not used.intersection(owners):
+                names = " or ".join(f"'{o}'" for o in owners)
                 raise override_table.error(
-                    key, f"only used by method '{owner}', which is not in methods"
+                    key, f"only used by method {names}, which is not in methods"
                 )
         override = copy.deepcopy(dict(override_table.data))
 
@@ -538,7 +568,7 @@ def _validate_runs(
     """Validate the run scenario of every (method, shape) before any run.
 
     A problem with a key that the campaign sets (``[override]``, ``[target]``) or one
-    that ``ibvs`` has too (the shape itself) is a campaign error; a method that only
+    that ``correspondence-free`` has too (the shape itself) is a campaign error; a method that only
     rejects some shape is returned as ``(method, shape, message)`` and its runs
     are recorded with status ``error``.
     """
@@ -556,6 +586,9 @@ def _validate_runs(
     def campaign_error(err: ScenarioError, shape: str) -> Optional[ScenarioError]:
         key = err.key or ""
         head, _, rest = key.partition(".")
+        if head == "method" and "features" in override:
+            # a method that cannot run from images, with [override] features = "image"
+            return ScenarioError(source, "methods", err.reason)
         if head in override:
             return ScenarioError(source, f"override.{key}", err.reason)
         if head == "target" and rest in target_overrides:
@@ -566,7 +599,8 @@ def _validate_runs(
 
     incompatible: list[tuple[str, str, str]] = []
     for shape in shapes:
-        reference = check("ibvs", shape)
+        # the reference: a method that runs from points and from images
+        reference = check("correspondence-free", shape)
         if reference is not None:
             mapped = campaign_error(reference, shape)
             if mapped is not None:
@@ -748,7 +782,7 @@ def trial_scenario_dict(campaign: Campaign, start: Start, method: str) -> dict[s
         start.seed,
         start.pixel_sigma,
         start.target_seed,
-        f"{campaign.name}-{start.trial:05d}-{method}",
+        f"{campaign.name}-{start.trial:05d}-{method.replace(':', '-')}",
     )
 
 
@@ -888,6 +922,8 @@ class CampaignResult:
                     "runs": count,
                     "converged": len(ok),
                     "success_rate": rate("converged"),
+                    "success_ci_low": wilson_interval(len(ok), count)[0],
+                    "success_ci_high": wilson_interval(len(ok), count)[1],
                     "median_iterations": stat("iterations", 50.0),
                     "p95_iterations": stat("iterations", 95.0),
                     "median_final_translation_error_m": stat("final_translation_error_m", 50.0),
@@ -933,17 +969,18 @@ class CampaignResult:
             "path length are over the **converged runs** of each method (p95: 95th "
             "percentile); the last columns are fractions of all runs.",
             "",
-            "| method | runs | success | iterations median | iterations p95 | "
+            "| method | runs | success | 95 % interval | iterations median | iterations p95 | "
             "final translation error median (m) | final translation error p95 (m) | "
             "final rotation error median (deg) | line deviation median (m) | "
             "path length median (m) | target lost | diverged | max iterations | error |",
-            "|---|" + "---:|" * 13,
+            "|---|" + "---:|" * 14,
         ]
         for row in self.summary():
             cells = [
                 row["method"],
                 str(row["runs"]),
                 _percent(row["success_rate"]),
+                f"{_percent(row['success_ci_low'])}–{_percent(row['success_ci_high'])}",
                 _fmt(row["median_iterations"], "{:.0f}"),
                 _fmt(row["p95_iterations"], "{:.0f}"),
                 _fmt(row["median_final_translation_error_m"], "{:.2e}"),
@@ -993,6 +1030,44 @@ class CampaignResult:
                 plot_success_rate(self, "inplane_deg", directory / "success-vs-inplane.png")
             )
         return written
+
+
+#: How each ``trials.csv`` column is read back (:func:`read_trials`); others are strings.
+_INT_COLUMNS = ("trial", "seed", "iterations")
+_FLOAT_COLUMNS = (
+    "tilt_deg",
+    "azimuth_deg",
+    "inplane_deg",
+    "distance_m",
+    "offset_m",
+    "pixel_sigma",
+    "final_translation_error_m",
+    "final_rotation_error_deg",
+    "final_feature_rms",
+    "max_line_deviation_m",
+    "path_length_m",
+)
+
+
+def read_trials(campaign: Campaign, path: Union[str, Path]) -> CampaignResult:
+    """The :class:`CampaignResult` of a ``trials.csv`` written by ``campaign`` (to redo its
+    tables and plots without running it again); empty cells become NaN / None."""
+    rows: list[dict[str, Any]] = []
+    with open(path, newline="", encoding="utf-8") as handle:
+        for raw in csv.DictReader(handle):
+            row: dict[str, Any] = {}
+            for key in TRIAL_COLUMNS:
+                value = raw.get(key, "")
+                if key in _INT_COLUMNS:
+                    row[key] = int(value) if value not in ("", None) else -1
+                elif key in _FLOAT_COLUMNS:
+                    row[key] = float(value) if value not in ("", None) else math.nan
+                elif key == "target_seed":
+                    row[key] = int(value) if value not in ("", None) else None
+                else:
+                    row[key] = value
+            rows.append(row)
+    return CampaignResult(campaign=campaign, starts=sample_starts(campaign), trials=rows)
 
 
 def _fmt(value: float, pattern: str) -> str:
@@ -1123,12 +1198,40 @@ _PLOT_LABELS = {
 }
 
 
+#: Trials per bin of the success-rate plots, and the fewest bins: a campaign with fewer
+#: than MIN_BINS x TRIALS_PER_BIN trials gets MIN_BINS bins of fewer trials (their
+#: confidence intervals show it).
+TRIALS_PER_BIN = 25
+MIN_BINS = 4
+MAX_BINS = 12
+
+
+def wilson_interval(successes: int, runs: int, z: float = 1.959964) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion (95 % for the default ``z``):
+    ``(low, high)`` fractions; ``(nan, nan)`` without runs."""
+    if runs <= 0:
+        return (math.nan, math.nan)
+    p = successes / runs
+    denominator = 1.0 + z * z / runs
+    centre = (p + z * z / (2 * runs)) / denominator
+    half = z * math.sqrt(p * (1.0 - p) / runs + z * z / (4 * runs * runs)) / denominator
+    if successes == 0:
+        return (0.0, min(1.0, centre + half))
+    if successes == runs:
+        return (max(0.0, centre - half), 1.0)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
 def _bin_edges(result: CampaignResult, variable: str, bins: Optional[int]) -> Array:
     bounds = result.campaign.tilt_deg if variable == "tilt_deg" else result.campaign.inplane_deg
     if variable not in _PLOT_LABELS:
         values = result.column(variable).astype(np.float64)
         bounds = (float(np.min(values)), float(np.max(values)))
-    count = bins if bins is not None else max(1, min(12, result.campaign.trials // 25))
+    count = (
+        bins
+        if bins is not None
+        else min(MAX_BINS, max(MIN_BINS, result.campaign.trials // TRIALS_PER_BIN))
+    )
     if bounds[0] == bounds[1]:
         return np.array([bounds[0] - 0.5, bounds[1] + 0.5])
     return np.linspace(bounds[0], bounds[1], count + 1)
@@ -1146,8 +1249,10 @@ def plot_success_rate(
     """Binned success rate (%) of every method against ``variable`` (a trial column in
     degrees, ``"tilt_deg"`` or ``"inplane_deg"``), one line with markers per method.
 
-    ``bins`` equal-width bins over the campaign's range (default ``trials // 25``,
-    1 to 12); a bin without runs is left out.  Written as a PNG to ``path``.
+    ``bins`` equal-width bins over the campaign's range (default one per
+    :data:`TRIALS_PER_BIN` trials, at least :data:`MIN_BINS`, at most :data:`MAX_BINS`);
+    a bin without runs is left out.  Error bars: the 95 % Wilson interval of each bin's
+    rate (:func:`wilson_interval`).  Written as a PNG to ``path``.
     """
     from .plots import _new_figure, _save
 
@@ -1160,17 +1265,36 @@ def plot_success_rate(
         success = result.column("status", method) == "converged"
         index = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, len(centres) - 1)
         rates = np.full(len(centres), np.nan)
+        low = np.full(len(centres), np.nan)
+        high = np.full(len(centres), np.nan)
         for b in range(len(centres)):
             members = index == b
             if np.any(members):
                 rates[b] = 100.0 * float(np.mean(success[members]))
+                lo, hi = wilson_interval(int(np.sum(success[members])), int(np.sum(members)))
+                low[b], high[b] = 100.0 * lo, 100.0 * hi
         # Methods can coincide (IBVS and correspondence-free from the same starts):
         # the earlier lines are drawn wider, dashed and with larger hollow markers so
         # that a line hidden under a later one still shows.
         n_methods = len(result.campaign.methods)
-        ax.plot(
-            centres,
+        # the methods' bars side by side within a bin, so that they do not hide each other
+        spread = 0.25 * (edges[1] - edges[0]) if len(edges) > 1 else 0.0
+        dx = spread * ((i - (n_methods - 1) / 2) / max(n_methods - 1, 1))
+        ax.errorbar(
+            centres + dx,
             rates,
+            yerr=np.vstack([rates - low, high - rates]),
+            fmt="none",
+            ecolor=f"C{i % 10}",
+            elinewidth=0.8,
+            capsize=2.0,
+            alpha=0.7,
+            zorder=1 + i,
+        )
+        ax.plot(
+            centres + dx,
+            rates,
+            color=f"C{i % 10}",
             marker=_MARKERS[i % len(_MARKERS)],
             linestyle=_LINESTYLES[i % len(_LINESTYLES)],
             linewidth=1.2 + 1.2 * (n_methods - 1 - i) / max(n_methods - 1, 1),
@@ -1185,7 +1309,10 @@ def plot_success_rate(
     ax.set_ylim(-5.0, 105.0)
     ax.set_xlim(float(edges[0]), float(edges[-1]))
     c = result.campaign
-    ax.set_title(f"{title}\n{c.name}: {c.trials} trials, {len(centres)} bins", fontsize="medium")
+    ax.set_title(
+        f"{title}\n{c.name}: {c.trials} trials, {len(centres)} bins, 95 % Wilson intervals",
+        fontsize="medium",
+    )
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize="small")
     figure.tight_layout()

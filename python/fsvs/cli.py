@@ -22,6 +22,8 @@ from .scenario import (
     builtin_scenario_path,
     builtin_scenarios,
     load_scenario,
+    read_scenario_dict,
+    scenario_from_dict,
     with_method,
 )
 from .simulator import SimulationResult, simulate
@@ -163,6 +165,80 @@ def _report_row(result: SimulationResult, folder: str) -> str:
     return "| " + " | ".join(cells) + " |"
 
 
+#: The paper's Figs. 2 and 4 without correspondences (``fsvs reproduce``): each run with
+#: the simulator's true correspondence, then as a camera user runs it: the contour
+#: listed from another start (a sample offset the law must find) and from images.
+CORRESPONDENCE_FREE_RUNS = ("paper-fig2-straight-line-5dof", "paper-fig4-path-following")
+_CF_VARIANTS: tuple[tuple[str, str, dict[str, object]], ...] = (
+    ("true", "true correspondence (the simulator's)", {"correspondence": "true"}),
+    ("offset", "estimated, sample offset 37", {"target.sample_offset": 37}),
+    ("image", "estimated, from images (640x480)", {"features": "image"}),
+)
+
+
+def _variant_scenario(name: str, suffix: str, changes: dict[str, object]) -> Scenario:
+    data = read_scenario_dict(builtin_scenario_path(name))
+    for key, value in changes.items():
+        table, _, sub_key = key.partition(".")
+        if sub_key:
+            data[table] = dict(data.get(table, {}), **{sub_key: value})
+        else:
+            data[key] = value
+    data["name"] = f"{name}--{suffix}"
+    return scenario_from_dict(data, source=str(builtin_scenario_path(name)))
+
+
+def _correspondence_free_section(
+    out: Path, quiet: bool
+) -> tuple[list[str], list[SimulationResult]]:
+    """Run :data:`CORRESPONDENCE_FREE_RUNS` in every variant; the REPORT.md lines and the
+    estimated runs (which must converge)."""
+    from .plots import save_figures
+
+    lines = [
+        "",
+        "## Without correspondences (Figs. 2 and 4)",
+        "",
+        "The straight-line servo and path following with the simulator's true",
+        "correspondence and pose, then as a camera user runs them: the contour listed",
+        "from another start (the law finds the correspondence by the contour",
+        "registration and path following takes its pose from it), and from rendered",
+        "images (the law gets only the extracted contour; docs/images.md).",
+        "",
+        "| scenario | correspondence | status | iterations | final translation error (m) | "
+        "final rotation error (deg) | max line deviation (m) | waypoints reached, max path "
+        "deviation |",
+        "|" + "---|" * 8,
+    ]
+    estimated: list[SimulationResult] = []
+    for name in CORRESPONDENCE_FREE_RUNS:
+        for suffix, label, changes in _CF_VARIANTS:
+            scenario = _variant_scenario(name, suffix, changes)
+            started = time.perf_counter()
+            result = simulate(scenario)
+            folder = out / scenario.name
+            result.save(folder)
+            save_figures(result, folder)
+            if suffix != "true":
+                estimated.append(result)
+            waypoints = "–"
+            if result.waypoints is not None:
+                w = result.waypoints
+                waypoints = f"{w['reached']}/{w['total']}, {float(w['max_path_deviation_m']):.4f} m"
+            lines.append(
+                f"| [{name}]({scenario.name}/summary.png) | {label} | {result.status} | "
+                f"{result.iterations} | {result.final_translation_error_m:.2e} | "
+                f"{result.final_rotation_error_deg:.2e} | {result.max_line_deviation_m:.4f} | "
+                f"{waypoints} |"
+            )
+            if not quiet:
+                print(
+                    f"{scenario.name}: {result.status} after {result.iterations} iterations "
+                    f"({time.perf_counter() - started:.1f} s) -> {folder}/"
+                )
+    return lines, estimated
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .plots import compare_paths, plot_path_following, save_figures
 
@@ -254,6 +330,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         )
     lines += ["", "## Straight Cartesian paths (paper Figs. 1-3, docs/straight-line.md)", ""]
     lines += [f"- [{path.name}]({path.name})" for path in straight_figures]
+    section, estimated = _correspondence_free_section(out, args.quiet)
+    lines += section
     (out / "REPORT.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     if not args.quiet:
         print(f"report: {out / 'REPORT.md'}")
@@ -269,7 +347,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         scenario = load_scenario(builtin_scenario_path(name))
         if scenario.method != "ibvs" and scenario.pixel_sigma == 0.0:
             paper_runs.append(results[(name, None)])
-    return 0 if all(r.converged for r in paper_runs) else 1
+    return 0 if all(r.converged for r in paper_runs + estimated) else 1
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:

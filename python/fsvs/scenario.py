@@ -32,8 +32,13 @@ __all__ = [
     "DEPTH_MODES",
     "DOF_NAMES",
     "FEATURES",
+    "CORRESPONDENCES",
+    "CORRESPONDENCE_METHODS",
+    "IMAGE_METHODS",
     "INTERACTIONS",
     "METHODS",
+    "METHOD_ONLY",
+    "POSE_SOURCES",
     "SHAPES",
     "SHIFT_METHODS",
     "Camera",
@@ -131,8 +136,8 @@ _PATH_KEYS = (
     "weight_bounds",
 )
 
-#: The method that each method-specific top-level key belongs to.
-_METHOD_ONLY: dict[str, tuple[str, ...]] = {
+#: The methods that each method-specific top-level key belongs to.
+METHOD_ONLY: dict[str, tuple[str, ...]] = {
     "rotation_gain": ("straight-line",),
     "shift_method": ("correspondence-free",),
     "frequencies": ("fourier-ibvs",),
@@ -728,7 +733,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
             f"characters: it names the output folder), got {name!r}",
         )
     method = top.choice("method", METHODS)
-    for key, owners in _METHOD_ONLY.items():
+    for key, owners in METHOD_ONLY.items():
         if top.has(key) and method not in owners:
             allowed = " or ".join(f"'{o}'" for o in owners)
             raise top.error(key, f"only allowed with method = {allowed} (method is '{method}')")

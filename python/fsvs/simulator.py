@@ -44,6 +44,7 @@ from ._fsvs import (
     IBVS,
     PBVS,
     AdaptiveGain,
+    ContourRegistration,
     CorrespondenceFreeIBVS,
     FourierIBVS,
     MomentsServo,
@@ -199,6 +200,8 @@ class Measurement:
     #: length from wherever the extractor starts it (no correspondence); None for
     #: features = "points", where the law receives ``points``.
     observed: Optional[Array] = None
+    #: features = "image": the extracted outline itself (normalized), for the metrics.
+    outline: Optional[Array] = None
 
     @property
     def law_input(self) -> Array:
@@ -219,6 +222,39 @@ class StepRecord:
     next_cMo: Array
     elapsed_ns: int
     shift: Optional[int] = None
+
+
+#: Most rotational symmetry orders looked for in a target (the n-fold flowers and stars).
+MAX_SYMMETRY_ORDER = 64
+
+
+def symmetry_twins(contour: npt.ArrayLike, tolerance: float = 1e-9) -> list[tuple[int, float]]:
+    """The rotational symmetries of a planar target polygon that map its points onto its
+    points: ``(k, theta)`` with ``R(theta) @ c[n] = c[(n + k) % N]`` about the centroid
+    for every n (``theta`` in radians), ``(0, 0.0)`` first.  An n-fold flower sampled with
+    its symmetry (N a multiple of n) has n; an asymmetric blob only the identity.
+    ``tolerance`` is relative to the polygon's radius.
+    """
+    c = np.asarray(contour, dtype=np.float64)[:, :2]
+    n = len(c)
+    centred = c - c.mean(axis=0)
+    radius = float(np.max(np.linalg.norm(centred, axis=1)))
+    z = centred[:, 0] + 1j * centred[:, 1]
+    best: list[tuple[int, float]] = [(0, 0.0)]
+    for order in range(min(n, MAX_SYMMETRY_ORDER), 1, -1):
+        if n % order:
+            continue
+        k = n // order
+        rolled = np.roll(z, -k)
+        rotation = np.vdot(z, rolled)  # sum conj(z) * rolled: the best rotation's phase
+        if abs(rotation) == 0.0:
+            continue
+        unit = rotation / abs(rotation)
+        if np.max(np.abs(rolled - unit * z)) <= tolerance * radius:
+            theta = float(np.angle(unit))
+            best = [(j * k, j * theta) for j in range(order)]
+            break
+    return best
 
 
 def _finite_or_none(value: Optional[float]) -> Optional[float]:
@@ -283,6 +319,9 @@ class SimulationResult:
     pose_source: Optional[str] = None
     #: straight-line and path-following: "estimated" (the contour registration) or "true".
     correspondence: Optional[str] = None
+    #: a symmetric target reached at a symmetry twin of the desired pose: its shift k and
+    #: rotation about the target normal (the pose metrics are against that twin goal).
+    goal_twin: Optional[dict[str, Union[int, float]]] = None
     scenario: Optional[Scenario] = field(default=None, repr=False)
 
     @property
@@ -317,6 +356,8 @@ class SimulationResult:
             data["pose_source"] = self.pose_source
         if self.correspondence is not None:
             data["correspondence"] = self.correspondence
+        if self.goal_twin is not None:
+            data["goal_twin"] = dict(self.goal_twin)
         data["median_iteration_us"] = _finite_or_none(self.median_iteration_us)
         return data
 
@@ -422,6 +463,9 @@ class Simulator:
             scenario.method == "pbvs" and scenario.pose_source == "contour"
         )
         self._desired_outline: Optional[Array] = None
+        #: features = "image", moments with the current or mean interaction: the
+        #: registration that estimates the current plane (built at the first step).
+        self._plane_registration: Optional[Any] = None
         self.scenario = scenario
         camera = scenario.camera
         self._focal = np.array([camera.fx, camera.fy])
@@ -432,6 +476,12 @@ class Simulator:
             raise ScenarioError(scenario.source, f"target.{err.key}", str(err)) from None
         self.object_points = object_points(self.contour)
         self.n_points = len(self.contour)
+        #: the target's rotational symmetries (docs/scenarios.md, "Symmetric targets"):
+        #: (k, theta); the camera at ``cdMo @ Rz(theta)`` sees the desired image with
+        #: every point n where the desired view has point n + k.
+        self.twins = symmetry_twins(self.contour)
+        #: the twin k of the last feature error (0: the desired pose itself).
+        self.twin = 0
 
         self.cdMo = pose_to_matrix(np.array(scenario.desired_cMo))
         #: the side of the target plane the desired camera is on (+1/-1); a camera on the
@@ -630,6 +680,59 @@ class Simulator:
             ) from None
         raise ScenarioError(s.source, "method", f"unknown method '{s.method}'")
 
+    def _current_plane(self, measurement: Measurement) -> tuple[float, float, float]:
+        """The current target plane ``1/Z = a x + b y + c`` of the moment law: from the
+        simulator's pose with ``features = "points"``; from an image, from the pose of the
+        contour registration (``ContourRegistration.pose``) and the desired plane, since
+        nothing but the image may reach the law."""
+        if self._imaging is None:
+            return inverse_depth_plane(measurement.cMo)
+        if self._plane_registration is None:
+            model = self.registration_model
+            self._plane_registration = ContourRegistration(
+                self.listed_desired if model is None else model
+            )
+        normal, distance = self.desired_plane
+        cdMc = self._plane_registration.pose(
+            measurement.law_input, np.array([*normal, distance], dtype=np.float64)
+        )
+        return inverse_depth_plane(invert_pose(np.asarray(cdMc)) @ self.cdMo)
+
+    def feature_error(self, measurement: Measurement) -> float:
+        """The feature RMS that decides the stops: the RMS distance of the measured points
+        to the desired ones, the smallest over the target's symmetry twins (a symmetric
+        target's goal image is reached from any twin pose; :attr:`twin` records which).
+
+        At twin k the image of target point n is where the desired view has point n + k:
+        the projected points are compared with ``roll(desired, -k)``; an extracted
+        contour (``features = "image"``) is listed again from the image of target point
+        -k, which images like desired point 0."""
+        best, self.twin = math.inf, 0
+        for k, _ in self.twins:
+            if k == 0:
+                points = measurement.points
+                desired = self.desired
+            elif measurement.outline is not None:
+                from .imaging import anchor_contour
+
+                anchor = measurement.true_points[(-k) % self.n_points]
+                points = anchor_contour(measurement.outline, anchor, self.n_points)
+                desired = self.desired
+            else:
+                points = measurement.points
+                desired = np.roll(self.desired, -k, axis=0)
+            error = rms_error(points, desired)
+            if error < best or not math.isfinite(best):
+                best, self.twin = error, k
+        return best
+
+    def twin_goal(self, k: int) -> Array:
+        """The desired target pose of symmetry twin ``k`` (``cdMo`` for k = 0)."""
+        theta = dict(self.twins)[k]
+        rz = np.eye(4)
+        rz[:2, :2] = [[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]]
+        return np.asarray(self.cdMo @ rz, dtype=np.float64)
+
     @property
     def desired_plane(self) -> tuple[Array, float]:
         """The target plane in the desired camera frame: unit normal ``n`` and distance
@@ -695,6 +798,7 @@ class Simulator:
         measured = points
         measured_depths = depths
         observed: Optional[Array] = None
+        outline: Optional[Array] = None
         if self._imaging is not None:
             if visible:
                 from .imaging import ImageError, anchor_contour, plane_depths
@@ -726,6 +830,7 @@ class Simulator:
             visible=visible,
             reason=reason,
             observed=observed,
+            outline=outline if observed is not None else None,
         )
 
     @staticmethod
@@ -770,7 +875,7 @@ class Simulator:
                 if s.interaction == "desired":
                     velocity = law.velocity(current)
                 else:
-                    velocity = law.velocity(current, plane=inverse_depth_plane(measurement.cMo))
+                    velocity = law.velocity(current, plane=self._current_plane(measurement))
             elif s.depth == "true":
                 velocity = law.velocity(current, depth=measurement.depths)
             elif isinstance(s.depth, float):
@@ -798,7 +903,7 @@ class Simulator:
         """Measure, evaluate the law, saturate and integrate once (no stop checks)."""
         cMo = self.cMo.copy()
         measurement = self.measure()
-        error = rms_error(measurement.points, self.desired)
+        error = self.feature_error(measurement)
         raw, elapsed = self.control(measurement)
         velocity = saturate(raw, self.scenario.max_velocity)
         next_cMo = self.apply(velocity)
@@ -861,7 +966,7 @@ class Simulator:
             measurement = self.measure()
             poses.append(self.cMo.copy())
             points.append(measurement.points)
-            error = rms_error(measurement.points, self.desired)
+            error = self.feature_error(measurement)
             errors.append(error)
             velocity = np.zeros(6)
             finite = bool(np.all(np.isfinite(self.cMo))) and math.isfinite(error)
@@ -961,7 +1066,12 @@ class Simulator:
     ) -> SimulationResult:
         s = self.scenario
         pose_array = np.stack(poses)
-        cdMc = np.einsum("ij,tjk->tik", self.cdMo, np.stack([invert_pose(p) for p in poses]))
+        # a symmetric target: the pose metrics against the twin goal whose image the run
+        # reached (the one with the smallest final feature RMS)
+        twin = self.twin if len(self.twins) > 1 else 0
+        goal_pose = self.twin_goal(twin) if twin else self.cdMo
+        inverses = np.stack([invert_pose(p) for p in poses])
+        cdMc = np.einsum("ij,tjk->tik", goal_pose, inverses)
         centres = cdMc[:, :3, 3].copy()
         final = cdMc[-1]
         finite_final = bool(np.all(np.isfinite(final)))
@@ -1023,6 +1133,11 @@ class Simulator:
             **self._path_arrays(path_samples),
             pose_source=s.pose_source if s.method == "pbvs" else None,
             correspondence=s.correspondence if s.method in CORRESPONDENCE_METHODS else None,
+            goal_twin=(
+                {"shift": int(twin), "rotation_deg": math.degrees(dict(self.twins)[twin])}
+                if twin
+                else None
+            ),
             scenario=s,
         )
 
