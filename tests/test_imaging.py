@@ -548,13 +548,18 @@ def test_velocity_command_bad_inputs(tmp_path: Path, capsys: Any) -> None:
         assert err.startswith("fsvs: error: ") and name in err and "Traceback" not in err
 
 
-def test_track_command_writes_the_csv(tmp_path: Path, capsys: Any) -> None:
+def track_inputs(tmp_path: Path) -> tuple[Any, Any, Path, Path, Path]:
+    """A 160x120 camera, the blob, its camera file, the desired image and a video path."""
     cam = camera(0.25)
     contour = blob()
     cam_file = write_camera_toml(tmp_path / "cam.toml", cam)
     desired = tmp_path / "desired.png"
     cv2.imwrite(str(desired), imaging.render_target(CDMO, contour, cam))
-    video = tmp_path / "run.avi"
+    return cam, contour, cam_file, desired, tmp_path / "run.avi"
+
+
+def test_track_command_writes_the_csv(tmp_path: Path, capsys: Any) -> None:
+    cam, contour, cam_file, desired, video = track_inputs(tmp_path)
     writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (160, 120), False)
     assert writer.isOpened()
     poses = [
@@ -629,12 +634,7 @@ def test_track_command_writes_the_csv(tmp_path: Path, capsys: Any) -> None:
 
 
 def test_track_command_takes_each_method_and_a_camera_index(tmp_path: Path, capsys: Any) -> None:
-    cam = camera(0.25)
-    contour = blob()
-    cam_file = write_camera_toml(tmp_path / "cam.toml", cam)
-    desired = tmp_path / "desired.png"
-    cv2.imwrite(str(desired), imaging.render_target(CDMO, contour, cam))
-    video = tmp_path / "run.avi"
+    cam, contour, cam_file, desired, video = track_inputs(tmp_path)
     writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (160, 120), False)
     for k in range(4):
         p = [0.02 * (1 - k / 3), 0.0, -0.05 * (1 - k / 3), 0.0, 0.0, 10.0 * (1 - k / 3)]

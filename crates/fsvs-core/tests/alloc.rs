@@ -157,60 +157,24 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
         (RotationSource::Fourier, all),
         (RotationSource::Homography, all),
     ] {
-        let mut law = StraightLineServo::new(
-            &d,
-            zdesired.clone(),
-            0.5,
-            None,
-            dof,
-            source,
-            Correspondence::Given,
-            None,
-        )?;
-        report.push((
-            format!("straight-line {source:?}"),
-            allocations(|| {
-                assert!(law.velocity(&c).is_ok());
-            }),
-        ));
-        let mut law = StraightLineServo::new(
-            &d,
-            zdesired.clone(),
-            0.5,
-            None,
-            dof,
-            source,
-            Correspondence::Shift(ShiftMethod::Affine),
-            None,
-        )?;
-        report.push((
-            format!("straight-line {source:?} + shift"),
-            allocations(|| {
-                assert!(law.velocity(&rolled).is_ok());
-            }),
-        ));
-        let mut law = StraightLineServo::new(
-            &d,
-            zdesired.clone(),
-            0.5,
-            None,
-            dof,
-            source,
-            Correspondence::default(),
-            None,
-        )?;
-        report.push((
-            format!("straight-line {source:?} + registration"),
-            allocations(|| {
-                assert!(law.velocity(&rolled).is_ok());
-            }),
-        ));
-        report.push((
-            format!("straight-line {source:?} + shift"),
-            allocations(|| {
-                assert!(law.velocity(&rolled).is_ok());
-            }),
-        ));
+        for (mode, name, input) in [
+            (Correspondence::Given, "", &c),
+            (
+                Correspondence::Shift(ShiftMethod::Affine),
+                " + shift",
+                &rolled,
+            ),
+            (Correspondence::default(), " + registration", &rolled),
+        ] {
+            let mut law =
+                StraightLineServo::new(&d, zdesired.clone(), 0.5, None, dof, source, mode, None)?;
+            report.push((
+                format!("straight-line {source:?}{name}"),
+                allocations(|| {
+                    assert!(law.velocity(input).is_ok());
+                }),
+            ));
+        }
     }
     let wp = [pose_to_matrix(&[0.05, 0.0, -0.05, 0.0, 0.0, 5.0])?];
     let mut law = PathFollowingServo::new(&d, zdesired.clone(), &wp, PathOptions::default())?;
