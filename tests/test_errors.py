@@ -174,11 +174,16 @@ def _points_rows(f, name="points", extra=(), few=ContourError):
     ]
 
 
-def _law_ctor_rows(cls):
-    """Constructor errors shared by IBVS, FourierIBVS and CorrespondenceFreeIBVS."""
+#: Two points: too few for any law (point IBVS needs 3, contour laws 8).
+TWO = D[:2]
+
+
+def _law_ctor_rows(cls, few=FEW):
+    """Constructor errors shared by IBVS, FourierIBVS and CorrespondenceFreeIBVS
+    (``few``: a point set below the law's minimum)."""
     return [
         (cls, (NAN_PTS, 1.0), ContourError, "desired"),
-        (cls, (FEW, 1.0), ContourError, "desired"),
+        (cls, (few, 1.0), ContourError, "desired"),
         (cls, (PTS3, 1.0), ContourError, "desired"),
         (cls, (PTS_3D, 1.0), ContourError, "desired"),
         (cls, ("abc", 1.0), ContourError, "desired"),
@@ -446,7 +451,7 @@ BAD_INPUTS: list = [
     (F.taylor_warp, (D, [1e200, 0.0, 0.0]), GeometryError, "theta_u"),
     (kw(F.taylor_warp, order=-1), (D, [0.0, 0.0, 0.0]), RotationError, "order"),
     # --- IBVS
-    *_law_ctor_rows(IBVS),
+    *_law_ctor_rows(IBVS, few=TWO),
     *_velocity_rows(ibvs_velocity),
     (ibvs_velocity, (C[:20],), ContourError, "current"),
     (ibvs_velocity, (FEW,), ContourError, "current"),

@@ -302,3 +302,54 @@ def test_correspondence_free_subsample_alignment_reduces_the_error():
     assert coarse.shift == fine.shift == 5
     assert abs(fine.offset - 5.3) < 0.05
     assert fine.error_rms < 0.2 * coarse.error_rms
+
+
+# --------------------------------------------------------------------------------------------
+# Point IBVS with few points (the classic four-point target)
+# --------------------------------------------------------------------------------------------
+
+
+def _numpy_interaction(points: np.ndarray, z: float) -> np.ndarray:
+    """The point interaction matrix written out in numpy (Chaumette & Hutchinson)."""
+    rows = []
+    for x, y in points:
+        rows.append([-1 / z, 0, x / z, x * y, -(1 + x * x), y])
+        rows.append([0, -1 / z, y / z, 1 + y * y, -x * y, -x])
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("n", [3, 4, 5])
+def test_ibvs_runs_on_three_to_five_points_as_the_textbook_law(n: int) -> None:
+    angles = np.linspace(0, 2 * np.pi, n, endpoint=False) + 0.3
+    target = np.c_[0.1 * np.cos(angles), 0.1 * np.sin(angles), np.zeros(n)]
+    desired = np.asarray(fsvs.project_points(fsvs.pose_to_matrix([0, 0, 1, 0, 0, 0]), target)[0])
+    current = np.asarray(
+        fsvs.project_points(fsvs.pose_to_matrix([0.02, -0.01, 1.1, 4, -3, 10]), target)[0]
+    )
+    law = fsvs.IBVS(desired, 1.0, gain=0.5)
+    expected = -0.5 * np.linalg.pinv(_numpy_interaction(desired, 1.0)) @ (current - desired).ravel()
+    np.testing.assert_allclose(law.velocity(current), expected, rtol=1e-9, atol=1e-12)
+
+
+def test_four_point_ibvs_converges_in_a_closed_loop() -> None:
+    square = np.array([[-0.1, -0.1, 0], [0.1, -0.1, 0], [0.1, 0.1, 0], [-0.1, 0.1, 0]])
+    cdMo = fsvs.pose_to_matrix([0, 0, 1, 0, 0, 0])
+    desired, depth = fsvs.project_points(cdMo, square)
+    law = fsvs.IBVS(desired, depth, gain=1.0)
+    cMo = np.linalg.inv(fsvs.pose_to_matrix([0.05, -0.03, -0.2, 10, -8, 30])) @ cdMo
+    for _ in range(400):
+        current, _ = fsvs.project_points(cMo, square)
+        v = law.velocity(current)
+        cMo = np.linalg.inv(fsvs.se3_exp(np.asarray(v) * 0.04)) @ cMo
+    assert law.error_rms < 1e-6
+    np.testing.assert_allclose(cMo, cdMo, atol=1e-5)
+
+
+def test_point_ibvs_refuses_fewer_than_three_points() -> None:
+    two = np.array([[0.0, 0.0], [0.1, 0.0]])
+    with pytest.raises(fsvs.ContourError, match="at least 3 points, got 2"):
+        fsvs.IBVS(two, 1.0)
+    # contour laws keep the contour minimum
+    four = np.array([[0.1, 0.1], [-0.1, 0.1], [-0.1, -0.1], [0.1, -0.1]])
+    with pytest.raises(fsvs.ContourError, match="at least 8 points"):
+        fsvs.CorrespondenceFreeIBVS(four, 1.0)

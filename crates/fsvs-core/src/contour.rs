@@ -14,6 +14,11 @@ use crate::Point2;
 /// The fewest points a contour may have.
 pub const MIN_POINTS: usize = 8;
 
+/// Fewest points of a point-feature law ([`crate::laws::Ibvs`]): three points give
+/// the six rows a 6-DOF interaction matrix needs (the classic target has four);
+/// contour methods keep [`MIN_POINTS`].
+pub const MIN_FEATURE_POINTS: usize = 3;
+
 /// Largest resampling count [`resample`] accepts (2²⁴ points, 256 MiB of output):
 /// a larger `n` is an input error, not an allocation that aborts the process.
 pub const MAX_POINTS: usize = 1 << 24;
@@ -24,7 +29,7 @@ pub const DEGENERATE_AREA: f64 = 1e-10;
 /// Errors of contour validation and processing.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ContourError {
-    /// Fewer than [`MIN_POINTS`] points.
+    /// Fewer points than the minimum ([`MIN_POINTS`] for a contour).
     #[error("{name}: a contour needs at least {min} points, got {got}")]
     TooFewPoints {
         /// Argument name.
@@ -107,10 +112,19 @@ pub enum ContourError {
 
 /// Checks that every coordinate is finite and there are at least [`MIN_POINTS`] points.
 pub fn check_points(points: &[Point2], name: &'static str) -> Result<(), ContourError> {
-    if points.len() < MIN_POINTS {
+    check_points_min(points, name, MIN_POINTS)
+}
+
+/// Checks that every coordinate is finite and there are at least `min` points.
+pub fn check_points_min(
+    points: &[Point2],
+    name: &'static str,
+    min: usize,
+) -> Result<(), ContourError> {
+    if points.len() < min {
         return Err(ContourError::TooFewPoints {
             name,
-            min: MIN_POINTS,
+            min,
             got: points.len(),
         });
     }

@@ -20,7 +20,9 @@ fn opt_depth(d: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Depths>> {
 
 /// Classic point IBVS: ``e = s - s*``, ``v = -gain * pinv(L) @ e``.
 ///
-/// ``desired``: normalized points ``(N, 2)``; ``depth``: desired depths Z* (metres,
+/// ``desired``: normalized points ``(N, 2)``, N >= 3 (the classic four-point target
+/// works; a rank-deficient interaction matrix is pseudo-inverted with ``rcond``);
+/// ``depth``: desired depths Z* (metres,
 /// scalar or ``(N,)``); ``gain``: lambda (1/s); ``interaction``: ``"desired"``
 /// ``L(s*, Z*)`` (default), ``"current"`` ``L(s, Z)`` or ``"mean"``; ``dof``: the
 /// actuated axes among ``tx, ty, tz, rx, ry, rz`` (default all; others get 0);

@@ -5,7 +5,7 @@ use nalgebra::{DMatrix, DVector};
 use super::{
     check_twist, masked_lstsq, masked_pinv, AdaptiveGain, Gain, InteractionMode, LawError,
 };
-use crate::contour::{check_points, check_same_length};
+use crate::contour::{check_points_min, check_same_length, MIN_FEATURE_POINTS};
 use crate::interaction::{check_rcond, fill_interaction, Depths, DofMask};
 use crate::{Point2, Twist};
 
@@ -32,7 +32,10 @@ pub struct Ibvs {
 }
 
 impl Ibvs {
-    /// A law servoing to `desired` (`N ≥ 8` finite points) at depths `depth` (metres).
+    /// A law servoing to `desired` (`N ≥ 3` finite points, [`MIN_FEATURE_POINTS`]:
+    /// the classic four-point target works) at depths `depth` (metres). A
+    /// rank-deficient interaction matrix (collinear points) is pseudo-inverted with
+    /// its small singular values (below `rcond` of the largest) dropped.
     pub fn new(
         desired: &[Point2],
         depth: Depths,
@@ -41,7 +44,7 @@ impl Ibvs {
         dof: DofMask,
         rcond: f64,
     ) -> Result<Self, LawError> {
-        check_points(desired, "desired")?;
+        check_points_min(desired, "desired", MIN_FEATURE_POINTS)?;
         depth.check(desired.len())?;
         let gain = Gain::new(gain)?;
         check_rcond(rcond)?;
@@ -72,7 +75,7 @@ impl Ibvs {
         self.desired.len()
     }
 
-    /// Always false (a law has at least 8 points).
+    /// Always false (a law has at least 3 points).
     pub fn is_empty(&self) -> bool {
         self.desired.is_empty()
     }
@@ -133,7 +136,7 @@ impl Ibvs {
         current_depth: Option<&Depths>,
     ) -> Result<Twist, LawError> {
         check_same_length(current, "current", &self.desired, "desired")?;
-        check_points(current, "current")?;
+        check_points_min(current, "current", MIN_FEATURE_POINTS)?;
         self.velocity_prechecked(current, current_depth)
     }
 
