@@ -457,3 +457,20 @@ def test_blob_with_non_positive_radius_is_rejected(monkeypatch: pytest.MonkeyPat
     data["target"] = {"shape": "blob", "seed": 1, "n_points": 64}
     with pytest.raises(ScenarioError, match="target.seed: blob seed 1"):
         scenario_from_dict(data)
+
+
+@pytest.mark.parametrize(
+    ("key", "value"), [("fx", 5e-324), ("fy", 1e-320), ("cx", float("inf")), ("fx", 1e309)]
+)
+def test_camera_intrinsics_follow_the_core_rule(key: str, value: float) -> None:
+    """The scenario parser refuses what fsvs.CameraIntrinsics refuses, at the key."""
+    from fsvs.scenario import builtin_scenario_path, read_scenario_dict, scenario_from_dict
+
+    data = read_scenario_dict(builtin_scenario_path("paper-fig5-correspondence-free"))
+    data["camera"] = dict(data["camera"], **{key: value})
+    with pytest.raises(fsvs.ScenarioError) as info:
+        scenario_from_dict(data)
+    assert info.value.key == f"camera.{key}"
+    with pytest.raises(fsvs.CameraError):
+        c = data["camera"]
+        fsvs.CameraIntrinsics(c["fx"], c["fy"], c["cx"], c["cy"])

@@ -20,6 +20,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence, Union
 
+from ._fsvs import CameraError, CameraIntrinsics
+
 try:
     import tomllib as _toml
 except ModuleNotFoundError:  # Python < 3.11
@@ -462,6 +464,14 @@ def _parse_camera(top: _Table) -> Camera:
     cy = table.number("cy", what="a principal point coordinate (pixels)")
     width = table.integer("width", minimum=1, what="a positive integer width (pixels)")
     height = table.integer("height", minimum=1, what="a positive integer height (pixels)")
+    # The intrinsics' rule is the core's (CameraIntrinsics): e.g. a subnormal focal
+    # length passes "positive" here and is refused there. The core's message names
+    # the parameter ("camera fx must ...").
+    try:
+        CameraIntrinsics(fx, fy, cx, cy)
+    except CameraError as err:
+        key = next((k for k in ("fx", "fy", "cx", "cy") if f"camera {k} " in str(err)), None)
+        raise table.error(key, str(err)) from None
     return Camera(fx=fx, fy=fy, cx=cx, cy=cy, width=width, height=height)
 
 
