@@ -134,7 +134,8 @@ def _contour(image: Any, camera: Any, args: argparse.Namespace, name: str, facto
 def _registration_factor(args: argparse.Namespace) -> int:
     """How many times N samples the current contour gets: the registering laws take a
     denser sampling (docs/images.md), the others N."""
-    from .imaging import IMAGE_REGISTRATION_FACTOR, REGISTERING_METHODS
+    from .imaging import IMAGE_REGISTRATION_FACTOR
+    from .scenario import REGISTERING_METHODS
 
     return IMAGE_REGISTRATION_FACTOR if args.method in REGISTERING_METHODS else 1
 

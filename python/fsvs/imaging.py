@@ -96,7 +96,6 @@ __all__ = [
     "velocity_from_contours",
     "ContourLaw",
     "CORRESPONDENCE_LAWS",
-    "REGISTERING_METHODS",
     "check_velocity_method",
 ]
 
@@ -114,9 +113,6 @@ VELOCITY_METHODS = (
 #: Laws that pair the i-th current point with the i-th desired one: an image does not
 #: give that correspondence, so they are refused from images.
 CORRESPONDENCE_LAWS = ("ibvs", "fourier-ibvs")
-#: The methods of :data:`VELOCITY_METHODS` that register the current contour onto the
-#: desired one (they take it at any sampling; :data:`IMAGE_REGISTRATION_FACTOR`).
-REGISTERING_METHODS = ("straight-line", "pbvs")
 
 #: Default grey levels of the rendered target and background (a dark target).
 DEFAULT_FOREGROUND = 50.0
@@ -722,7 +718,7 @@ class ContourLaw:
     ``depth``: the desired depth Z* (metres); the target plane is taken
     fronto-parallel at that depth in the desired view (for ``pbvs`` and the
     straight-line servo's plane).  ``model``: for the registering methods, a denser
-    sampling of the desired outline to register onto (:data:`REGISTERING_METHODS`).
+    sampling of the desired outline to register onto (``fsvs.scenario.REGISTERING_METHODS``).
     The laws keep their state between calls: in a video, the registration starts
     from the last frame's homography.  :meth:`step` returns ``velocity`` (the camera
     screw, m/s and rad/s), ``shift``, ``offset`` (sub-sample, ``None`` where the law

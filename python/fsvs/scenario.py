@@ -41,6 +41,7 @@ __all__ = [
     "METHODS",
     "METHOD_ONLY",
     "POSE_SOURCES",
+    "REGISTERING_METHODS",
     "SHAPES",
     "SHIFT_METHODS",
     "Camera",
@@ -78,6 +79,9 @@ POSE_SOURCES = ("contour", "simulator", "homography")
 CORRESPONDENCES = ("estimated", "true")
 #: Methods whose law compares points one to one and so needs a correspondence.
 CORRESPONDENCE_METHODS = ("straight-line", "path-following")
+#: Methods whose law registers the current contour onto the desired one (from an
+#: image they get the denser sampling, docs/images.md).
+REGISTERING_METHODS = ("straight-line", "path-following", "pbvs")
 #: Methods that run from an extracted contour (``features = "image"``).
 IMAGE_METHODS = ("correspondence-free", "straight-line", "path-following", "pbvs", "moments")
 SHAPES = ("circle", "ellipse", "rectangle", "star", "flower", "blob", "points")

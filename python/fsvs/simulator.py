@@ -55,7 +55,13 @@ from ._fsvs import (
     se3_exp,
     so3_log,
 )
-from .scenario import CORRESPONDENCE_METHODS, DOF_NAMES, Scenario, ScenarioError
+from .scenario import (
+    CORRESPONDENCE_METHODS,
+    DOF_NAMES,
+    REGISTERING_METHODS,
+    Scenario,
+    ScenarioError,
+)
 from .targets import TargetError, make_target, object_points
 
 __all__ = [
@@ -458,11 +464,9 @@ class Simulator:
             except ImportError as err:
                 raise ScenarioError(scenario.source, "features", str(err)) from None
         #: whether the law registers the current contour onto the desired one (then, from
-        #: an image, it gets the denser sampling of IMAGE_REGISTRATION_FACTOR x N points).
-        self._registers = scenario.method in ("straight-line", "path-following") or (
-            scenario.method == "pbvs" and scenario.pose_source == "contour"
-        )
-        self._desired_outline: Optional[Array] = None
+        #: an image, it gets the denser sampling of IMAGE_REGISTRATION_FACTOR x N points;
+        #: from an image PBVS takes its pose from the contour).
+        self._registers = scenario.method in REGISTERING_METHODS
         #: features = "image", moments with the current or mean interaction: the
         #: registration that estimates the current plane (built at the first step).
         self._plane_registration: Optional[Any] = None
@@ -515,8 +519,8 @@ class Simulator:
             from .imaging import plane_depths
 
             if self._registers:
-                self.registration_model = self._imaging.resampled(self._desired_outline, 0)
-                self._law_desired = self._imaging.resampled(self._desired_outline, self.n_points)
+                self.registration_model = self._imaging.resampled(desired.outline, 0)
+                self._law_desired = self._imaging.resampled(desired.outline, self.n_points)
             self._law_desired_depths = plane_depths(self.cdMo, self._law_desired)
         self._front_side = self._side(self.cdMo)
         if scenario.start_cMo is not None:
@@ -809,8 +813,6 @@ class Simulator:
                 except ImageError as err:
                     visible, reason = False, f"contour extraction failed: {err}"
                 else:
-                    if self._front_side is None:  # the desired view
-                        self._desired_outline = outline
                     # the metrics' listing (the image of target point 0) ...
                     measured = anchor_contour(outline, points[0], self.n_points)
                     measured_depths = plane_depths(cMo, measured)
@@ -830,7 +832,7 @@ class Simulator:
             visible=visible,
             reason=reason,
             observed=observed,
-            outline=outline if observed is not None else None,
+            outline=outline,
         )
 
     @staticmethod

@@ -31,9 +31,8 @@ use std::str::FromStr;
 use nalgebra::{Matrix3, Matrix4, Vector3};
 
 use crate::contour::{check_points, check_same_length, validate};
-use crate::geometry::{
-    check_plane, compose, decompose_homography, estimate_homography, inverse_rigid, GeometryError,
-};
+use crate::geometry::{estimate_homography, homography_pose, GeometryError};
+use crate::interaction::Depths;
 use crate::registration::{ContourRegistration, RegistrationError, RegistrationOptions};
 use crate::shift::{ShiftEstimator, ShiftMethod};
 use crate::Point2;
@@ -66,11 +65,6 @@ impl Correspondence {
             Correspondence::Registered(_) => "registration",
         }
     }
-
-    /// True unless the correspondence is [`Correspondence::Given`].
-    pub fn is_estimated(&self) -> bool {
-        !matches!(self, Correspondence::Given)
-    }
 }
 
 /// An unknown correspondence name.
@@ -91,30 +85,11 @@ impl FromStr for Correspondence {
     }
 }
 
+#[derive(Debug, Clone)]
 enum Stage {
     Given,
     Shift(Box<ShiftEstimator>),
     Registered(Box<ContourRegistration>),
-}
-
-impl std::fmt::Debug for Stage {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Stage::Given => "Given",
-            Stage::Shift(_) => "Shift",
-            Stage::Registered(_) => "Registered",
-        })
-    }
-}
-
-impl Clone for Stage {
-    fn clone(&self) -> Self {
-        match self {
-            Stage::Given => Stage::Given,
-            Stage::Shift(e) => Stage::Shift(e.clone()),
-            Stage::Registered(r) => Stage::Registered(r.clone()),
-        }
-    }
 }
 
 /// The alignment step of a law: prepared once for a desired contour; after the
@@ -128,8 +103,6 @@ pub struct Aligner {
     aligned: Vec<Point2>,
     homography: Option<Matrix3<f64>>,
     shift: usize,
-    rms: f64,
-    tracked: bool,
 }
 
 impl Aligner {
@@ -150,8 +123,6 @@ impl Aligner {
             aligned: desired.to_vec(),
             homography: None,
             shift: 0,
-            rms: 0.0,
-            tracked: false,
         })
     }
 
@@ -184,11 +155,6 @@ impl Aligner {
         self.mode
     }
 
-    /// The desired contour.
-    pub fn desired(&self) -> &[Point2] {
-        &self.desired
-    }
-
     /// Aligns `current` and returns the aligned contour (`N` points, `aligned[m] ↔
     /// desired[m]`). `Given` and `Shift` need `N` points; `Registered` any count
     /// from 8 (the current contour is validated: finite, not constant or collinear).
@@ -212,7 +178,6 @@ impl Aligner {
                 self.homography = None;
             }
             Stage::Registered(reg) => {
-                self.tracked = false;
                 // From the second call on, the last homography is the prior: the
                 // camera moves little between frames, so a symmetric shape keeps
                 // its twin (see `register_near`).
@@ -233,13 +198,8 @@ impl Aligner {
                     return Err(RegistrationError::NoHomography);
                 }
                 self.shift = r.shift;
-                self.rms = r.rms;
-                self.tracked = r.tracked;
                 self.homography = Some(h);
             }
-        }
-        if !matches!(self.stage, Stage::Registered(_)) {
-            self.rms = 0.0;
         }
         Ok(&self.aligned)
     }
@@ -248,13 +208,6 @@ impl Aligner {
     /// when the next contour does not follow the last one (a new run, a jump).
     pub fn reset(&mut self) {
         self.homography = None;
-        self.tracked = false;
-    }
-
-    /// Whether the last registration kept the candidate tracked from the previous
-    /// call's homography.
-    pub fn tracked(&self) -> bool {
-        self.tracked
     }
 
     /// The last aligned contour.
@@ -265,11 +218,6 @@ impl Aligner {
     /// The last shift (the registration's shift, the shift search's, or 0).
     pub fn shift(&self) -> usize {
         self.shift
-    }
-
-    /// The registration's RMS point-to-curve distance of the last call (0 otherwise).
-    pub fn rms(&self) -> f64 {
-        self.rms
     }
 
     /// The homography `current ∝ H·desired` of the last call: the registration's,
@@ -288,20 +236,26 @@ impl Aligner {
         normal: &Vector3<f64>,
         distance: f64,
     ) -> Result<Matrix4<f64>, GeometryError> {
-        check_plane(normal, distance, "desired_plane", "desired_plane")?;
-        let h = self.homography()?;
-        let (c_r_d, c_t_d) = decompose_homography(&h, normal, distance)?;
-        Ok(inverse_rigid(&compose(&c_r_d, &c_t_d)))
+        homography_pose(&self.homography()?, normal, distance)
     }
 }
 
-/// Least-squares plane `nᵀP = d` through 3-D points (unit `n` with `d > 0`,
-/// metres): the target plane of desired points at their depths.
-pub fn fit_plane(points: &[Vector3<f64>]) -> Result<(Vector3<f64>, f64), GeometryError> {
-    let c = points.iter().fold(Vector3::zeros(), |a, p| a + p) / points.len().max(1) as f64;
+/// The target plane `nᵀP = d` in the desired frame (unit `n` with `d > 0`, metres):
+/// the least-squares plane through the desired points at their depths,
+/// `P_i = Z_i·(x_i, y_i, 1)` (`n = e_z` for a scalar depth).
+pub fn fit_plane(desired: &[Point2], depth: &Depths) -> Result<(Vector3<f64>, f64), GeometryError> {
+    let point = |i: usize, p: &Point2| {
+        let z = depth.at(i);
+        Vector3::new(p[0] * z, p[1] * z, z)
+    };
+    let c = desired
+        .iter()
+        .enumerate()
+        .fold(Vector3::zeros(), |a, (i, p)| a + point(i, p))
+        / desired.len().max(1) as f64;
     let mut cov = Matrix3::zeros();
-    for p in points {
-        let d = p - c;
+    for (i, p) in desired.iter().enumerate() {
+        let d = point(i, p) - c;
         cov += d * d.transpose();
     }
     let eig = nalgebra::SymmetricEigen::new(cov);
@@ -325,7 +279,7 @@ pub fn fit_plane(points: &[Vector3<f64>]) -> Result<(Vector3<f64>, f64), Geometr
 mod tests {
     use super::*;
     use crate::contour::ContourError;
-    use crate::geometry::{pose_to_matrix, project_points};
+    use crate::geometry::{inverse_rigid, pose_to_matrix, project_points};
 
     fn blob(n: usize, phase: f64) -> Vec<[f64; 3]> {
         (0..n)

@@ -495,6 +495,18 @@ pub fn check_plane(
     Ok(normal / nn)
 }
 
+/// The pose of the current camera in the desired frame, `cdMc = inv([cRd, ctd])`,
+/// from the homography `current ∝ H·desired` decomposed with the target plane
+/// `nᵀP = d` of the desired frame ([`decompose_homography`]).
+pub fn homography_pose(
+    h: &Matrix3<f64>,
+    normal: &Vector3<f64>,
+    distance: f64,
+) -> Result<Matrix4<f64>, GeometryError> {
+    let (c_r_d, c_t_d) = decompose_homography(h, normal, distance)?;
+    Ok(inverse_rigid(&compose(&c_r_d, &c_t_d)))
+}
+
 /// Decomposes a plane homography with the plane known in the desired frame.
 ///
 /// With `nᵀP_d = d` the plane (unit normal `n`, distance `d > 0` metres) and

@@ -44,9 +44,7 @@ use thiserror::Error;
 use crate::contour::{
     resample_segments_into, reverse_keep_first, validate, ContourError, MAX_POINTS,
 };
-use crate::geometry::{
-    check_plane, compose, decompose_homography, inverse_rigid, normalization, GeometryError,
-};
+use crate::geometry::{check_plane, homography_pose, normalization, GeometryError};
 use crate::shift::{
     smallest_rotation, ShiftError, ShiftEstimator, ShiftMethod, CANDIDATE_FACTOR,
     DEFAULT_TIE_TOLERANCE, MAX_RERANK, TIE_FLOOR, WIDE_CANDIDATE_FACTOR,
@@ -548,8 +546,7 @@ impl ContourRegistration {
                 best_cost = r.cost;
                 self.best_nearest.copy_from_slice(&self.nearest);
             }
-            let hm = self.denormalize(&r.h, &tc_inv);
-            let rotation = (hm[(1, 0)] - hm[(0, 1)]).atan2(hm[(0, 0)] + hm[(1, 1)]);
+            let rotation = in_plane_rotation(&self.denormalize(&r.h, &tc_inv));
             *slot = Some((r, rotation, s));
         }
         // The candidate from the prior homography, seeded at the work point nearest
@@ -583,8 +580,7 @@ impl ContourRegistration {
                         best_cost = r.cost;
                         self.best_nearest.copy_from_slice(&self.nearest);
                     }
-                    let hm = self.denormalize(&r.h, &tc_inv);
-                    let rotation = (hm[(1, 0)] - hm[(0, 1)]).atan2(hm[(0, 0)] + hm[(1, 1)]);
+                    let rotation = in_plane_rotation(&self.denormalize(&r.h, &tc_inv));
                     tracked = Some((r, rotation, s));
                 }
             }
@@ -675,28 +671,24 @@ impl ContourRegistration {
     /// current contour's area (a ratio within 1/2 to 2), as every homography between
     /// two views of the same outline does; a degenerate one folds it onto a piece.
     fn covers(&self, h: &[f64; 8]) -> bool {
+        // twice the shoelace area of the mapped desired points and of the current
+        // polyline's vertices, both in the current contour's Hartley frame
+        let Some(mut prev) = self.dn.last().and_then(|&d| map(h, d)).map(|(p, _)| p) else {
+            return false;
+        };
         let mut mapped = 0.0;
-        let mut first: Option<Point2> = None;
-        let mut last: Option<Point2> = None;
-        for d in &self.dn {
-            let Some((p, _)) = map(h, *d) else {
+        for &d in &self.dn {
+            let Some((p, _)) = map(h, d) else {
                 return false;
             };
-            if let Some(q) = last {
-                mapped += q[0] * p[1] - q[1] * p[0];
-            } else {
-                first = Some(p);
-            }
-            last = Some(p);
+            mapped += prev[0] * p[1] - prev[1] * p[0];
+            prev = p;
         }
-        if let (Some(a), Some(b)) = (last, first) {
-            mapped += a[0] * b[1] - a[1] * b[0];
-        }
-        let current: f64 = self
-            .segs
-            .iter()
-            .map(|sg| {
-                sg.a[0] * (sg.a[1] + sg.e[1] * sg.len) - sg.a[1] * (sg.a[0] + sg.e[0] * sg.len)
+        let nc = self.segs.len();
+        let current: f64 = (0..nc)
+            .map(|i| {
+                let (a, b) = (self.segs[i].a, self.segs[(i + 1) % nc].a);
+                a[0] * b[1] - a[1] * b[0]
             })
             .sum();
         let ratio = mapped / current;
@@ -899,6 +891,11 @@ struct Pass {
     g: V8,
 }
 
+/// The in-plane rotation implied by a homography (radians, from x towards y).
+fn in_plane_rotation(h: &Matrix3<f64>) -> f64 {
+    (h[(1, 0)] - h[(0, 1)]).atan2(h[(0, 0)] + h[(1, 1)])
+}
+
 /// One-shot registration (builds a [`ContourRegistration`]; reuse one in loops).
 pub fn register_contours(
     current: &[Point2],
@@ -937,15 +934,13 @@ pub fn contour_pose(
 ) -> Result<(Matrix4<f64>, Registration), RegistrationError> {
     check_plane(normal, distance, "desired_plane", "desired_plane")?;
     let reg = registration.register(current)?;
-    let (c_r_d, c_t_d) = decompose_homography(&reg.homography, normal, distance)?;
-    let c_m_d = compose(&c_r_d, &c_t_d);
-    Ok((inverse_rigid(&c_m_d), reg))
+    Ok((homography_pose(&reg.homography, normal, distance)?, reg))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{pose_to_matrix, project_points};
+    use crate::geometry::{inverse_rigid, pose_to_matrix, project_points};
 
     fn blob(n: usize, phase: f64) -> Vec<[f64; 3]> {
         (0..n)

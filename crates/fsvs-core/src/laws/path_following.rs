@@ -159,18 +159,10 @@ impl PathFollowingServo {
         for w in waypoints {
             check_pose(w, "waypoints")?;
         }
-        let pts3: Vec<Vector3<f64>> = desired
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let z = depth.at(i);
-                Vector3::new(p[0] * z, p[1] * z, z)
-            })
-            .collect();
         let aligner = Aligner::new(desired, opts.correspondence).map_err(LawError::from)?;
         let law = FourierIbvs::new(
             desired,
-            depth,
+            depth.clone(),
             opts.gain,
             None,
             None,
@@ -178,10 +170,11 @@ impl PathFollowingServo {
             DofMask::all(),
             opts.rcond,
         )?;
+        // after the law has checked the desired points, the depths and the settings
+        let plane = fit_plane(desired, &depth)?;
         let n2 = 2 * law.len();
         let mut wps = waypoints.to_vec();
         wps.push(Matrix4::identity());
-        let plane = fit_plane(&pts3)?;
         Ok(Self {
             law,
             aligner,

@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Matrix4, Vector3};
 use super::{check_gain, check_twist, LawError};
 use crate::correspondence::{Aligner, Correspondence};
 use crate::geometry::{
-    check_pose, decompose_homography, estimate_homography, so3_log, split, GeometryError,
+    check_pose, estimate_homography, homography_pose, so3_log, split, GeometryError,
 };
 use crate::interaction::DofMask;
 use crate::{Point2, Twist};
@@ -130,14 +130,8 @@ impl Pbvs {
                 "velocity_from_points needs the object plane in the desired frame".into(),
             ))
         })?;
-        let h = estimate_homography(current, desired)?;
-        let (c_r_d, c_t_d) = decompose_homography(&h, &n, d)?;
-        let r = c_r_d.transpose();
-        let t = -(r * c_t_d);
-        let mut m = Matrix4::identity();
-        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
-        m.fixed_view_mut::<3, 1>(0, 3).copy_from(&t);
-        self.pose = m;
+        self.pose = homography_pose(&estimate_homography(current, desired)?, &n, d)?;
+        let (r, t) = split(&self.pose);
         self.law(&r, &t)
     }
 

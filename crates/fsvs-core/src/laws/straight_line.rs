@@ -82,7 +82,6 @@ pub struct StraightLineServo {
     distance: f64,
     derotated: Vec<Point2>,
     rotation: Matrix3<f64>,
-    last_shift: usize,
     error_sq: f64,
 }
 
@@ -111,7 +110,6 @@ impl StraightLineServo {
         check_gain("gain", gain)?;
         let rotation_gain = check_gain("rotation_gain", rotation_gain.unwrap_or(gain))?;
         let mut l_t = DMatrix::zeros(2 * n, 3);
-        let mut pts3 = Vec::with_capacity(n);
         for (i, p) in desired.iter().enumerate() {
             let z = depth.at(i);
             let rows = point_rows(p[0], p[1], z);
@@ -120,9 +118,8 @@ impl StraightLineServo {
                     l_t[(2 * i + r, c)] = rows[r][c];
                 }
             }
-            pts3.push(Vector3::new(p[0] * z, p[1] * z, z));
         }
-        let (normal, distance) = fit_plane(&pts3)?;
+        let (normal, distance) = fit_plane(desired, &depth)?;
         let axes = Axes([dof.is_active(3), dof.is_active(4), dof.is_active(5)]);
         let rot_opts = RotationOptions {
             axes: if axes.count() == 0 {
@@ -159,7 +156,6 @@ impl StraightLineServo {
             distance,
             derotated: vec![[0.0; 2]; n],
             rotation: Matrix3::identity(),
-            last_shift: 0,
             error_sq: 0.0,
         })
     }
@@ -208,7 +204,7 @@ impl StraightLineServo {
 
     /// The last estimated shift (0 when correspondences are given).
     pub fn shift(&self) -> usize {
-        self.last_shift
+        self.aligner.shift()
     }
 
     /// How the current contour is aligned.
@@ -241,7 +237,6 @@ impl StraightLineServo {
             .zip(&self.desired)
             .map(|(a, d)| (a[0] - d[0]).powi(2) + (a[1] - d[1]).powi(2))
             .sum();
-        self.last_shift = self.aligner.shift();
         let mut v = [0.0; 6];
         match self.source {
             RotationSource::Fourier => {
