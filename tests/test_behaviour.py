@@ -39,8 +39,9 @@ DATA = Path(__file__).parent / "data" / "behaviour"
 REPRODUCE = DATA / "reproduce.json"
 CAMPAIGN = DATA / "random-shapes-inplane180-200.csv.gz"
 WRITE = bool(os.environ.get("FSVS_WRITE_BEHAVIOUR"))
-#: result.json keys that measure the machine, not the behaviour
-TIMING_KEYS = {"median_iteration_us"}
+#: result.json keys not compared with the stored data: the timing measures the machine,
+#: not the behaviour; "gain" (the gain as applied) was added after the data were stored
+KEYS_NOT_PINNED = {"median_iteration_us", "gain"}
 REL, ABS = 1e-9, 1e-12
 
 
@@ -75,7 +76,7 @@ def _reproduce_snapshot(out: Path) -> dict[str, Any]:
     runs: dict[str, Any] = {}
     for folder in sorted(p for p in out.iterdir() if (p / "result.json").exists()):
         result = json.loads((folder / "result.json").read_text())
-        for key in TIMING_KEYS:
+        for key in KEYS_NOT_PINNED:
             result.pop(key, None)
         with np.load(folder / "trajectory.npz") as trajectory:
             poses = trajectory["poses"]

@@ -417,6 +417,7 @@ def test_progress_bar_does_not_change_the_result(capsys: pytest.CaptureFixture[s
 
 JSON_KEYS = {
     "name",
+    "gain",
     "method",
     "status",
     "iterations",
@@ -578,3 +579,20 @@ def test_a_camera_across_the_target_plane_has_lost_the_target() -> None:
     # A camera 0.8 m from the target on its front side: visible.
     front = Simulator(scenario_from_dict(make(start={"cdMc": [0.0, 0.0, 0.2, 0.0, 0.0, 0.0]})))
     assert front.measure().visible
+
+
+def test_result_records_the_gain_as_applied() -> None:
+    """result.json's "gain": the constant gain, or the adaptive gain's parameters and the
+    law's applied_gain at the last applied step (docs/scenarios.md)."""
+    constant = simulate(scenario_from_dict(make(max_iterations=5)))
+    assert constant.to_dict()["gain"] == constant.scenario.gain  # type: ignore[union-attr]
+    data = make(max_iterations=5)
+    data.pop("gain", None)
+    data["adaptive_gain"] = {"at_zero": 2.0, "at_infinity": 0.5, "slope_at_zero": 30.0}
+    sim = Simulator(scenario_from_dict(data))
+    result = sim.run()
+    gain = result.to_dict()["gain"]
+    assert gain["at_zero"] == 2.0 and gain["at_infinity"] == 0.5
+    assert gain["slope_at_zero"] == 30.0
+    assert 0.5 <= gain["last_applied"] <= 2.0
+    json.dumps(result.to_dict(), allow_nan=False)

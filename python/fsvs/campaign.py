@@ -1183,7 +1183,7 @@ def _run_dask(
         for result in client.gather(futures):
             collect(result)
         return
-    for future in as_completed(futures):
+    for future in as_completed(futures):  # type: ignore[no-untyped-call, unused-ignore]
         collect(future.result())
 
 

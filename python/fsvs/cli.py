@@ -368,7 +368,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
                 "(pip install 'dask[distributed]' or 'fsvs[dask]')"
             )
         try:
-            client = Client(args.dask, timeout=args.dask_timeout)
+            client = Client(args.dask, timeout=args.dask_timeout)  # type: ignore[no-untyped-call, unused-ignore]
         except (OSError, TimeoutError, ValueError) as err:
             return _error(f"--dask {args.dask}: cannot connect to the scheduler: {err}")
     out = Path(args.out) if args.out else Path("out") / campaign.name
@@ -381,7 +381,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         )
     finally:
         if client is not None:
-            client.close()
+            client.close()  # type: ignore[no-untyped-call, unused-ignore]
     written = result.write(out, plots=not args.no_plots)
     if not args.quiet:
         runs = len(result.trials)

@@ -467,7 +467,7 @@ def _drop_duplicates(points: Array, tolerance: float = 1e-6) -> Array:
     if len(points) < 2:
         return points
     steps = np.linalg.norm(np.diff(np.vstack([points, points[:1]]), axis=0), axis=1)
-    return points[steps > tolerance]
+    return np.asarray(points[steps > tolerance], dtype=np.float64)
 
 
 @dataclass(frozen=True)

@@ -179,7 +179,7 @@ def _polyline_distance(points: Array, vertices: Array) -> Array:
     distances = [
         segment_distance(points, vertices[i], vertices[i + 1]) for i in range(len(vertices) - 1)
     ]
-    return np.min(np.vstack(distances), axis=0)
+    return np.asarray(np.min(np.vstack(distances), axis=0), dtype=np.float64)
 
 
 def _rotation_angle_deg(matrix: Array) -> float:
@@ -328,6 +328,10 @@ class SimulationResult:
     #: a symmetric target reached at a symmetry twin of the desired pose: its shift k and
     #: rotation about the target normal (the pose metrics are against that twin goal).
     goal_twin: Optional[dict[str, Union[int, float]]] = None
+    #: the gain as applied: the constant gain (1/s), or for an adaptive gain its
+    #: ``at_zero``, ``at_infinity``, ``slope_at_zero`` and ``last_applied`` (the law's
+    #: ``applied_gain`` at the last applied step, None before one).
+    gain: Optional[Union[float, dict[str, Optional[float]]]] = None
     scenario: Optional[Scenario] = field(default=None, repr=False)
 
     @property
@@ -364,6 +368,10 @@ class SimulationResult:
             data["correspondence"] = self.correspondence
         if self.goal_twin is not None:
             data["goal_twin"] = dict(self.goal_twin)
+        if isinstance(self.gain, dict):
+            data["gain"] = {k: _finite_or_none(v) for k, v in self.gain.items()}
+        elif self.gain is not None:
+            data["gain"] = _finite_or_none(self.gain)
         data["median_iteration_us"] = _finite_or_none(self.median_iteration_us)
         return data
 
@@ -540,6 +548,8 @@ class Simulator:
         self.cMo = self.start_cMo.copy()
         self.k = 0
         self._law_checked = False
+        #: the law's applied_gain at the last applied step of run() (adaptive gains)
+        self._last_gain: Optional[float] = None
 
     # -- construction -----------------------------------------------------------------------
 
@@ -962,6 +972,7 @@ class Simulator:
         initial_error = math.nan
         growth = 0
         last_shift = -1
+        last_gain: Optional[float] = None
         bar = _progress_bar(s.max_iterations, s.name) if progress else None
 
         while True:
@@ -1012,6 +1023,8 @@ class Simulator:
                 velocity = saturate(raw, s.max_velocity)
                 if not status and not np.all(np.isfinite(velocity)):
                     status, reason = "diverged", "non-finite velocity"
+                if not status:  # this velocity is applied
+                    last_gain = self._applied_gain()
                 shift = self.law_shift()
                 if shift is not None and np.all(np.isfinite(raw)):
                     last_shift = shift
@@ -1038,6 +1051,7 @@ class Simulator:
                 bar.update(1)
         if bar is not None:
             bar.close()
+        self._last_gain = last_gain
         return self._result(
             status,
             reason,
@@ -1140,8 +1154,28 @@ class Simulator:
                 if twin
                 else None
             ),
+            gain=self._gain_record(),
             scenario=s,
         )
+
+    def _applied_gain(self) -> Optional[float]:
+        """The gain the law applied at its last call (``applied_gain``), None if it has none."""
+        value = getattr(self.law, "applied_gain", None)
+        return None if value is None else float(value)
+
+    def _gain_record(self) -> Union[float, dict[str, Optional[float]]]:
+        """The result's ``gain``: the constant gain, or the adaptive gain's parameters
+        and the last applied value."""
+        s = self.scenario
+        if s.adaptive_gain is None:
+            return float(s.gain)
+        at_zero, at_infinity, slope_at_zero = s.adaptive_gain
+        return {
+            "at_zero": float(at_zero),
+            "at_infinity": float(at_infinity),
+            "slope_at_zero": float(slope_at_zero),
+            "last_applied": self._last_gain,
+        }
 
     def _path_arrays(
         self, samples: Optional[list[tuple[Array, Array, bool]]]
