@@ -14,8 +14,8 @@ from typing import Any
 import fsvs
 import numpy as np
 import pytest
-from fsvs.scenario import builtin_scenario_path, read_scenario_dict, scenario_from_dict
-from fsvs.simulator import Simulator, simulate
+from fsvs.config import builtin_scenario_path, read_scenario_dict, scenario_from_dict
+from fsvs.sim import Simulator, simulate
 
 INVARIANTS = ("r1", "r2", "c30", "c21", "c40", "c31", "c22", "sx", "sy")
 

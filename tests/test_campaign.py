@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from conftest import axis_angle_matrix, rigid_inverse, so3_exp_series
 from fsvs import cli
-from fsvs import scenario as scenario_module
+from fsvs import config as scenario_module
 from fsvs.campaign import (
     SUMMARY_COLUMNS,
     TRIAL_COLUMNS,
@@ -26,8 +26,8 @@ from fsvs.campaign import (
     sample_starts,
     trial_scenario_dict,
 )
-from fsvs.scenario import ScenarioError, read_scenario_dict, scenario_from_dict
-from fsvs.simulator import simulate
+from fsvs.config import ScenarioError, read_scenario_dict, scenario_from_dict
+from fsvs.sim import simulate
 
 #: A small campaign: 32 points, a high gain and a loose tolerance keep every run short
 #: (<= 150 iterations); the wide in-plane range gives failures as well as successes.
@@ -458,9 +458,9 @@ def test_summary_matches_an_independent_computation(serial: CampaignResult, tmp_
 def test_a_failing_run_is_recorded_not_fatal(
     small_campaign: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import fsvs.simulator
+    import fsvs.sim.simulator
 
-    real = fsvs.simulator.simulate
+    real = fsvs.sim.simulator.simulate
 
     def flaky(scenario: Any, progress: bool = False) -> Any:
         if scenario.method == "correspondence-free" and scenario.name.endswith(
@@ -471,7 +471,7 @@ def test_a_failing_run_is_recorded_not_fatal(
             raise RuntimeError("a bug")
         return real(scenario, progress)
 
-    monkeypatch.setattr(fsvs.simulator, "simulate", flaky)
+    monkeypatch.setattr(fsvs.sim.simulator, "simulate", flaky)
     result = run_campaign(small_campaign.with_trials(4), workers=1)
     errors = [
         (r["trial"], r["method"], r["message"]) for r in result.trials if r["status"] == "error"
@@ -522,8 +522,8 @@ def _independent_blob_seeds(campaign: Any, trial: int, valid: Any) -> int:
 def test_random_blob_seed_gives_a_valid_recorded_blob_per_trial(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import fsvs.targets
-    from fsvs.targets import TargetError, blob, blob_coefficients
+    import fsvs.config.targets
+    from fsvs.config.targets import TargetError, blob, blob_coefficients
 
     campaign = campaign_from_dict(RANDOM_BLOBS)
     assert campaign.random_blob_seed and "seed" not in RANDOM_BLOBS["target"]
@@ -562,18 +562,18 @@ def test_random_blob_seed_gives_a_valid_recorded_blob_per_trial(
         assert data["target"]["seed"] == start.target_seed
         scenario = scenario_from_dict(data)
         assert scenario.target.seed == start.target_seed
-        contour = fsvs.targets.make_target(scenario.target)
+        contour = fsvs.config.targets.make_target(scenario.target)
         assert contour.shape == (32, 2) and np.isfinite(contour).all()
     # A seed whose blob cannot be built is skipped: the next candidate of the same
     # generator is taken (here every odd seed is refused).
-    real = fsvs.targets.make_target
+    real = fsvs.config.targets.make_target
 
     def odd_seeds_fail(target: Any) -> Any:
         if target.seed % 2:
             raise TargetError("seed", "refused by the test")
         return real(target)
 
-    monkeypatch.setattr(fsvs.targets, "make_target", odd_seeds_fail)
+    monkeypatch.setattr(fsvs.config.targets, "make_target", odd_seeds_fail)
     skipping = sample_starts(campaign.with_trials(20))
     monkeypatch.undo()
     assert all(s.target_seed % 2 == 0 for s in skipping)
@@ -643,7 +643,7 @@ def test_builtin_campaign() -> None:
     assert campaign.base_data["max_iterations"] == 1500
     assert campaign.base_data["tolerance"] == 1e-5
     # At the nearest distance and the largest tilt the blob stays inside the 640x480 image.
-    from fsvs.targets import make_target
+    from fsvs.config.targets import make_target
 
     base = scenario_from_dict(campaign.base_data)
     points = make_target(base.target)

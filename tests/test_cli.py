@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fsvs import cli
-from fsvs.scenario import builtin_scenario_path, builtin_scenarios, load_scenario
+from fsvs.config import builtin_scenario_path, builtin_scenarios, load_scenario
 
 SCENARIO = """
 name = "cli-small"

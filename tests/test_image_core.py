@@ -399,8 +399,8 @@ def test_distorted_render_is_undistorted_by_extract_contour() -> None:
 def test_simulated_images_need_no_opencv(monkeypatch: Any) -> None:
     """features = "image" renders, extracts and normalizes in the core: it runs with
     OpenCV unimportable, while reading an image file says what to install."""
-    from fsvs.scenario import builtin_scenario_path, read_scenario_dict, scenario_from_dict
-    from fsvs.simulator import simulate
+    from fsvs.config import builtin_scenario_path, read_scenario_dict, scenario_from_dict
+    from fsvs.sim import simulate
 
     monkeypatch.setitem(sys.modules, "cv2", None)  # import cv2 -> ImportError
     data = read_scenario_dict(builtin_scenario_path("paper-fig5-correspondence-free"))

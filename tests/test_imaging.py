@@ -15,16 +15,18 @@ from typing import Any
 import fsvs
 import numpy as np
 import pytest
-from fsvs import image_cli, imaging, targets
+from fsvs import imaging
+from fsvs.cli import image as image_cli
 from fsvs.cli import main
-from fsvs.scenario import (
+from fsvs.config import (
     ScenarioError,
     Target,
     builtin_scenario_path,
     read_scenario_dict,
     scenario_from_dict,
+    targets,
 )
-from fsvs.simulator import Simulator, invert_pose
+from fsvs.sim import Simulator, invert_pose
 
 cv2 = pytest.importorskip("cv2")
 
@@ -401,7 +403,7 @@ def test_image_keys_are_validated() -> None:
 
 
 def imaging_spec_default() -> Any:
-    from fsvs.scenario import ImageSpec
+    from fsvs.config import ImageSpec
 
     return ImageSpec()
 
@@ -413,8 +415,8 @@ def test_simulator_measures_from_the_image() -> None:
     # the true correspondence, which a camera does not have)
     m = sim.measure_pose(sim.cdMo)
     assert np.array_equal(sim.desired, m.points)
-    found = imaging.contour_pixels(sim._imaging.last_image, polarity="dark")
-    start = sim._imaging.intrinsics.pixels_to_normalized(found.points[:1])[0]
+    found = imaging.contour_pixels(sim.sensor.last_image, polarity="dark")
+    start = sim.sensor.intrinsics.pixels_to_normalized(found.points[:1])[0]
     assert m.observed is not None
     np.testing.assert_allclose(m.observed[0], start, atol=1e-12)
     law_desired = np.roll(sim.listed_desired, sim.offset, axis=0)
@@ -435,7 +437,7 @@ def test_simulator_noise_comes_from_the_seeded_generator() -> None:
     data = fig5_image_scenario(**image)
     data["noise"] = {"pixel_sigma": 0.2}  # 11.5 grey levels at this blur
     sim = Simulator(scenario_from_dict(data))
-    assert sim._imaging.noise == pytest.approx(0.2 * imaging.edge_slope(150.0, 1.0))
+    assert sim.sensor.noise == pytest.approx(0.2 * imaging.edge_slope(150.0, 1.0))
     a = sim.measure()
     b = Simulator(scenario_from_dict(data)).measure()
     assert np.array_equal(a.points, b.points)

@@ -22,15 +22,15 @@ import fsvs
 import numpy as np
 import pytest
 from fsvs.cli import main
-from fsvs.plots import plot_path_following, plot_weights, polyline_deviation
-from fsvs.scenario import (
+from fsvs.config import (
     ScenarioError,
     builtin_scenario_path,
     read_scenario_dict,
     scenario_from_dict,
     with_method,
 )
-from fsvs.simulator import SimulationResult, Simulator, invert_pose
+from fsvs.sim import SimulationResult, Simulator, invert_pose
+from fsvs.viz import plot_path_following, plot_weights, polyline_deviation
 
 FIG4 = "paper-fig4-path-following"
 

@@ -45,7 +45,7 @@ import numpy as np
 import pytest
 from conftest import rigid_inverse, rodrigues
 from fsvs import imaging
-from fsvs.targets import TargetError, blob, blob_coefficients, flower, star
+from fsvs.config.targets import TargetError, blob, blob_coefficients, flower, star
 
 cv2 = pytest.importorskip("cv2")
 

@@ -23,8 +23,8 @@ from typing import Any, Callable
 import fsvs
 import numpy as np
 import pytest
-from fsvs.scenario import scenario_from_dict
-from fsvs.simulator import STATUSES, Simulator, saturate, simulate
+from fsvs.config import scenario_from_dict
+from fsvs.sim import STATUSES, Simulator, saturate, simulate
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 

@@ -10,14 +10,14 @@ from typing import Any
 import fsvs
 import numpy as np
 import pytest
-from fsvs import targets
-from fsvs.scenario import (
+from fsvs.config import (
     Scenario,
     ScenarioError,
     builtin_scenario_path,
     builtin_scenarios,
     load_scenario,
     scenario_from_dict,
+    targets,
     with_method,
 )
 
@@ -125,7 +125,7 @@ def test_defaults_follow_design() -> None:
     t = s.target
     assert (t.petals, t.amplitude, t.inner, t.aspect) == (5, 0.3, 0.5, 0.6)
     assert (t.size, t.n_points, t.sample_offset, t.seed) == (0.1, 100, 0, 0)
-    assert s.camera == fsvs.scenario.Camera(800.0, 810.0, 320.0, 240.0, 640, 480)
+    assert s.camera == fsvs.config.Camera(800.0, 810.0, 320.0, 240.0, 640, 480)
     assert s.shift_method == "affine" and s.rotation_gain is None
 
 
@@ -464,7 +464,7 @@ def test_blob_with_non_positive_radius_is_rejected(monkeypatch: pytest.MonkeyPat
 )
 def test_camera_intrinsics_follow_the_core_rule(key: str, value: float) -> None:
     """The scenario parser refuses what fsvs.CameraIntrinsics refuses, at the key."""
-    from fsvs.scenario import builtin_scenario_path, read_scenario_dict, scenario_from_dict
+    from fsvs.config import builtin_scenario_path, read_scenario_dict, scenario_from_dict
 
     data = read_scenario_dict(builtin_scenario_path("paper-fig5-correspondence-free"))
     data["camera"] = dict(data["camera"], **{key: value})

@@ -41,8 +41,8 @@ import fsvs
 import numpy as np
 import pytest
 from conftest import blob, circular_distance, rodrigues, so3_exp_series
-from fsvs.scenario import builtin_scenario_path, read_scenario_dict, scenario_from_dict
-from fsvs.targets import TargetError
+from fsvs.config import builtin_scenario_path, read_scenario_dict, scenario_from_dict
+from fsvs.config.targets import TargetError
 
 #: pixel noise: 0.5 px at f = 800 px, in normalized image coordinates
 FOCAL_PX = 800.0
@@ -131,7 +131,7 @@ def perspective_views(count: int = N_VIEWS, seed: int = 12345) -> tuple:
         blob_seed = int(rng.integers(0, 2**31))
         n = int(rng.integers(64, 513))
         try:
-            planar = fsvs.targets.blob(n, 0.1, blob_seed)
+            planar = fsvs.config.targets.blob(n, 0.1, blob_seed)
         except TargetError:
             continue  # the radius would not stay positive: not a simple contour
         if rng.random() < TILTED_DESIRED_SHARE:
@@ -176,7 +176,7 @@ def perspective_views(count: int = N_VIEWS, seed: int = 12345) -> tuple:
 def test_view_generator_lists_the_true_shift():
     """Without tilt the current view is an exact similarity of the fronto-parallel
     desired view (scale 1/distance, rotation = the in-plane angle), rolled by s."""
-    planar = fsvs.targets.blob(96, 0.1, 7)
+    planar = fsvs.config.targets.blob(96, 0.1, 7)
     desired = pinhole(planar, np.eye(3), np.array([0.0, 0.0, 1.0]))
     inplane, dist, off, s = math.radians(130.0), 1.2, np.array([0.03, -0.02]), 41
     current = np.roll(
@@ -301,11 +301,11 @@ def test_symmetric_shape_takes_the_smallest_rotation(shape, variant):
     if shape == "flower":
 
         def make(n, p):
-            return fsvs.targets.flower(n, 0.1, petals=p)
+            return fsvs.config.targets.flower(n, 0.1, petals=p)
     else:
 
         def make(n, p):
-            return fsvs.targets.star(n, 0.1, petals=p)
+            return fsvs.config.targets.star(n, 0.1, petals=p)
 
     seed = 100 * VARIANTS.index(variant) + (0 if shape == "flower" else 1)
     cases = _symmetric_cases(make, (3, 4, 5, 6), variant, 150, seed)
@@ -321,11 +321,11 @@ def test_two_fold_shape_takes_the_smallest_rotation_with_the_similarity_method(s
     if shape == "rectangle":
 
         def make(n, p):
-            return fsvs.targets.rectangle(n, 0.1)
+            return fsvs.config.targets.rectangle(n, 0.1)
     else:
 
         def make(n, p):
-            return fsvs.targets.ellipse(n, 0.1)
+            return fsvs.config.targets.ellipse(n, 0.1)
 
     seed = 1000 + 10 * (variant == "0.5 px noise") + (shape == "ellipse")
     cases = _symmetric_cases(make, (2,), variant, 150, seed, tilt_ok=False)
@@ -335,7 +335,7 @@ def test_two_fold_shape_takes_the_smallest_rotation_with_the_similarity_method(s
 def test_ellipse_has_an_affine_twin_at_every_shift():
     """Why the ellipse needs the similarity method: every shift of its listing is an
     affine image of it (it is an affine image of a circle)."""
-    d = fsvs.targets.ellipse(64, 0.1)
+    d = fsvs.config.targets.ellipse(64, 0.1)
     q = fsvs.shift_scores(d, d, "affine")
     assert q.min() == pytest.approx(1.0, abs=1e-9)
     qs = fsvs.shift_scores(d, d, "similarity")
@@ -349,7 +349,7 @@ def test_ellipse_has_an_affine_twin_at_every_shift():
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("kind", ["constant", "collinear"])
 def test_degenerate_current_contour_is_rejected(kind, method):
-    d = fsvs.targets.blob(100, 0.1, 3)
+    d = fsvs.config.targets.blob(100, 0.1, 3)
     if kind == "constant":
         current = np.full((100, 2), 0.02)
     else:
@@ -371,7 +371,7 @@ def rot2(angle: float) -> np.ndarray:
 
 @pytest.mark.parametrize("seed", [3, 7, 11])
 def test_phase_score_of_a_perfect_match_is_one(seed):
-    d = fsvs.targets.blob(100, 0.1, seed)
+    d = fsvs.config.targets.blob(100, 0.1, seed)
     current = np.roll(d @ (1.5 * rot2(0.7)).T + np.array([0.2, 0.3]), 17, axis=0)
     e = fsvs.estimate_shift(current, d, "phase")
     assert e.shift == 17
@@ -406,7 +406,7 @@ def test_similarity_exact_for_any_rotation_of_package_blobs():
     while total < 500:
         seed, n = int(rng.integers(0, 2**31)), int(rng.integers(64, 513))
         try:
-            d = fsvs.targets.blob(n, 0.1, seed)
+            d = fsvs.config.targets.blob(n, 0.1, seed)
         except TargetError:
             continue
         total += 1
@@ -466,7 +466,7 @@ def test_correspondence_free_converges_wherever_ibvs_does():
             if seed == 3:
                 continue
             try:
-                fsvs.targets.blob(100, 0.08, seed)
+                fsvs.config.targets.blob(100, 0.08, seed)
                 break
             except TargetError:
                 continue

@@ -11,14 +11,14 @@ from typing import Any
 import fsvs
 import numpy as np
 import pytest
-from fsvs.scenario import (
+from fsvs.config import (
     builtin_scenario_path,
     load_scenario,
     read_scenario_dict,
     scenario_from_dict,
     with_method,
 )
-from fsvs.simulator import (
+from fsvs.sim import (
     SimulationResult,
     Simulator,
     integrate,
@@ -172,7 +172,7 @@ def test_one_step_against_hand_computation(dof: Any, depth: Any) -> None:
     scenario = scenario_from_dict(data)
     sim = Simulator(scenario)
     points3d = sim.object_points
-    assert np.allclose(points3d[:, :2], fsvs.targets.blob(48, 0.08, seed=3))
+    assert np.allclose(points3d[:, :2], fsvs.config.targets.blob(48, 0.08, seed=3))
 
     cdMo = pose_matrix([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
     cMo = np.linalg.inv(pose_matrix(data["start"]["cdMc"])) @ cdMo
@@ -358,7 +358,7 @@ def test_features_image_validates_its_table() -> None:
 
 
 def test_law_that_is_not_implemented_names_the_method(monkeypatch: pytest.MonkeyPatch) -> None:
-    import fsvs.simulator as simulator
+    import fsvs.sim.laws as simulator
 
     class Missing:
         def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -596,3 +596,14 @@ def test_result_records_the_gain_as_applied() -> None:
     assert gain["slope_at_zero"] == 30.0
     assert 0.5 <= gain["last_applied"] <= 2.0
     json.dumps(result.to_dict(), allow_nan=False)
+
+
+def test_status_is_a_str_enum_written_as_its_value() -> None:
+    from fsvs.sim import STATUSES, Status
+
+    assert STATUSES == ("converged", "max_iterations", "target_lost", "diverged")
+    result = simulate(scenario_from_dict(make(max_iterations=5)))
+    assert isinstance(result.status, Status) and result.status == "max_iterations"
+    assert f"{result.status}" == str(result.status) == "max_iterations"
+    assert json.loads(json.dumps(result.to_dict()))["status"] == "max_iterations"
+    assert Status("error") is Status.ERROR

@@ -20,8 +20,8 @@ import fsvs
 import numpy as np
 import pytest
 from conftest import blob, coef_strategy, rigid_inverse, se3_exp_series, skew
-from fsvs.paper_figures import orbit_start
-from fsvs.scenario import builtin_scenario_path, read_scenario_dict, scenario_from_dict
+from fsvs.config import builtin_scenario_path, read_scenario_dict, scenario_from_dict
+from fsvs.viz.paper_figures import orbit_start
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

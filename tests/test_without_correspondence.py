@@ -20,13 +20,13 @@ from typing import Any
 import fsvs
 import numpy as np
 import pytest
-from fsvs.scenario import (
+from fsvs.config import (
     ScenarioError,
     builtin_scenario_path,
     read_scenario_dict,
     scenario_from_dict,
 )
-from fsvs.simulator import Simulator
+from fsvs.sim import Simulator
 
 
 def builtin(name: str, **changes: Any) -> dict[str, Any]:
@@ -216,7 +216,7 @@ def test_the_image_loop_gives_the_law_the_extractor_listing() -> None:
     data = blob_start(features="image")
     sim = Simulator(scenario_from_dict(data))
     m = sim.measure()
-    outline = sim._imaging.measure(sim.cMo, sim.contour)
+    outline = sim.sensor.measure(sim.cMo, sim.contour)
     # the law's contour starts at the extractor's first vertex, with 4 N points
     assert m.observed is not None and len(m.observed) == 4 * 128
     np.testing.assert_allclose(m.observed[0], outline[0], rtol=0, atol=1e-12)
@@ -257,8 +257,8 @@ def test_path_following_from_images_reaches_every_waypoint() -> None:
 
 
 def test_symmetry_twins_of_the_built_in_shapes() -> None:
-    from fsvs import targets
-    from fsvs.simulator import symmetry_twins
+    from fsvs.config import targets
+    from fsvs.sim import symmetry_twins
 
     flower = symmetry_twins(targets.flower(100, 0.08, petals=5))
     assert [k for k, _ in flower] == [0, 20, 40, 60, 80]
@@ -303,9 +303,9 @@ def test_moments_from_images_take_the_current_plane_from_the_contour() -> None:
     data["start"] = {"cdMc": [0.03, 0.02, -0.1, 8.0, 5.0, 30.0]}
     sim = Simulator(scenario_from_dict(data))
     m = sim.measure()
-    from fsvs.simulator import inverse_depth_plane
+    from fsvs.sim import inverse_depth_plane
 
-    estimated = np.array(sim._current_plane(m))
+    estimated = np.array(sim.current_plane(m))
     true = np.array(inverse_depth_plane(m.cMo))
     np.testing.assert_allclose(estimated, true, rtol=0, atol=2e-3 * np.abs(true).max())
     result = run(data)

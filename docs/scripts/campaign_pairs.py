@@ -29,8 +29,8 @@ from collections import defaultdict
 def replay(campaign_name: str, method: str, trials: list[int]) -> dict[int, tuple[str, str]]:
     """Trial -> (status, "true/first/final" shift or "-") of ``method``'s replayed runs."""
     from fsvs.campaign import load_campaign, sample_start, trial_scenario_dict
-    from fsvs.scenario import scenario_from_dict
-    from fsvs.simulator import simulate
+    from fsvs.config import scenario_from_dict
+    from fsvs.sim import simulate
 
     campaign = load_campaign(campaign_name)
     out = {}

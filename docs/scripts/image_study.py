@@ -28,9 +28,9 @@ import time
 from typing import Any
 
 import numpy as np
+from fsvs.config import builtin_scenario_path, read_scenario_dict, scenario_from_dict
 from fsvs.imaging import grey_noise_for_pixel_sigma
-from fsvs.scenario import builtin_scenario_path, read_scenario_dict, scenario_from_dict
-from fsvs.simulator import simulate
+from fsvs.sim import simulate
 
 BLURS = (1.0, 2.0)
 NOISES = (0.0, 0.5, 1.0, 2.0)
@@ -100,8 +100,8 @@ def _signed_distance(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
 def accuracy() -> None:
     """The extraction-accuracy tables of docs/images.md (``--accuracy``)."""
     import fsvs
-    from fsvs import imaging, targets
-    from fsvs.scenario import Target
+    from fsvs import imaging
+    from fsvs.config import Target, targets
 
     intrinsics = fsvs.CameraIntrinsics(800.0, 800.0, 320.0, 240.0)
     cam = (intrinsics, 640, 480)

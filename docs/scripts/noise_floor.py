@@ -9,8 +9,8 @@ the last 1000 steps.  Usage: ``python docs/scripts/noise_floor.py``.
 from __future__ import annotations
 
 import numpy as np
-from fsvs.scenario import builtin_scenario_path, read_scenario_dict, scenario_from_dict
-from fsvs.simulator import simulate
+from fsvs.config import builtin_scenario_path, read_scenario_dict, scenario_from_dict
+from fsvs.sim import simulate
 
 
 def run(seed: int, adaptive: bool) -> tuple[float, float, float]:

@@ -28,8 +28,8 @@ import math
 
 import fsvs
 import numpy as np
-from fsvs.scenario import Target
-from fsvs.targets import make_target
+from fsvs.config import Target
+from fsvs.config.targets import make_target
 
 ANGLES_DEG = (1.0, 2.0, 5.0, 10.0, 20.0, 30.0)
 AXES = {

@@ -27,9 +27,9 @@ import argparse
 from typing import Optional
 
 import fsvs
-from fsvs.paper_figures import FIG2_SCENARIO, FIG3_SCENARIO, orbit_start, run_start
-from fsvs.scenario import builtin_scenario_path
-from fsvs.simulator import SimulationResult
+from fsvs.config import builtin_scenario_path
+from fsvs.sim import SimulationResult
+from fsvs.viz.paper_figures import FIG2_SCENARIO, FIG3_SCENARIO, orbit_start, run_start
 
 TILTS = (20.0, 25.0, 30.0)
 AXES_DEG = (0.0, 60.0, 120.0)

@@ -2,8 +2,13 @@
 
 The real-time pieces (Fourier descriptors, the cyclic-shift search, rotation
 estimation, interaction matrices and the control laws) live in the compiled
-Rust core :mod:`fsvs._fsvs`; this package re-exports them and adds the
-simulator, scenario files, the command line and the plots.
+Rust core :mod:`fsvs._fsvs`; this package re-exports them and adds, in
+subpackages: :mod:`fsvs.config` (scenario, target and campaign files),
+:mod:`fsvs.imaging` (camera files, rendering, contour extraction, the simulator's
+image sensor), :mod:`fsvs.sim` (the simulator, its method -> law table and
+results), :mod:`fsvs.campaign` (sampling, runners, tables and plots of
+campaigns), :mod:`fsvs.viz` (figures) and :mod:`fsvs.cli` (the command line);
+:mod:`fsvs.geometry` has the geometry helpers they share.
 
 Frames and units: camera frame x right, y down, z forward; normalized image
 coordinates; velocity screws (vx, vy, vz, wx, wy, wz) of the camera in the
@@ -77,8 +82,8 @@ from ._fsvs import (
     taylor_warp,
     warp_rotation,
 )
-from .scenario import Scenario, ScenarioError, load_scenario
-from .simulator import SimulationResult, simulate
+from .config import Scenario, ScenarioError, load_scenario
+from .sim import SimulationResult, simulate
 
 __all__ = [
     "IBVS",

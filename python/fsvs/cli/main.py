@@ -15,18 +15,18 @@ import time
 from pathlib import Path
 from typing import Optional, Sequence, TextIO
 
-from ._fsvs import __version__
-from .scenario import (
-    Scenario,
-    ScenarioError,
+from .._fsvs import __version__
+from ..config.model import Scenario
+from ..config.scenario import (
     builtin_scenario_path,
     builtin_scenarios,
     load_scenario,
-    read_scenario_dict,
     scenario_from_dict,
     with_method,
 )
-from .simulator import SimulationResult, simulate
+from ..config.schema import ScenarioError, read_scenario_dict
+from ..sim.result import SimulationResult
+from ..sim.simulator import simulate
 
 __all__ = ["main", "summary_lines"]
 
@@ -105,7 +105,8 @@ def _run_one(
     json_path, npz_path = result.save(out)
     written = [json_path, npz_path]
     if plots:
-        from .plots import plot_path_following, save_figures
+        from ..viz.paths import plot_path_following
+        from ..viz.plots import save_figures
 
         written.extend(save_figures(result, out))
         if scenario.method == "path-following":
@@ -193,7 +194,7 @@ def _correspondence_free_section(
 ) -> tuple[list[str], list[SimulationResult]]:
     """Run :data:`CORRESPONDENCE_FREE_RUNS` in every variant; the REPORT.md lines and the
     estimated runs (which must converge)."""
-    from .plots import save_figures
+    from ..viz.plots import save_figures
 
     lines = [
         "",
@@ -240,7 +241,8 @@ def _correspondence_free_section(
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .plots import compare_paths, plot_path_following, save_figures
+    from ..viz.paths import compare_paths, plot_path_following
+    from ..viz.plots import save_figures
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -288,8 +290,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         )
         for name in following
     ]
-    # Straight Cartesian paths (paper Figs. 1-3): fsvs.paper_figures.
-    from .paper_figures import FIG2_SCENARIO, FIG3_SCENARIO, fig1_figures, fig2_fig3_figures
+    # Straight Cartesian paths (paper Figs. 1-3): fsvs.viz.paper_figures.
+    from ..viz.paper_figures import (
+        FIG2_SCENARIO,
+        FIG3_SCENARIO,
+        fig1_figures,
+        fig2_fig3_figures,
+    )
 
     straight_figures = fig1_figures(out)
     if (FIG2_SCENARIO, None) in results and (FIG3_SCENARIO, None) in results:
@@ -351,7 +358,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
-    from .campaign import load_campaign, run_campaign
+    from ..campaign.runner import run_campaign
+    from ..config.campaign import load_campaign
 
     campaign = load_campaign(args.file)
     if args.trials is not None:
@@ -432,7 +440,7 @@ def _positive_float(text: str) -> float:
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from .campaign import builtin_campaigns
+    from ..config.campaign import builtin_campaigns
 
     for name in builtin_scenarios():
         scenario = load_scenario(builtin_scenario_path(name))
@@ -443,7 +451,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    from .campaign import builtin_campaign_path, builtin_campaigns
+    from ..config.campaign import builtin_campaign_path, builtin_campaigns
 
     if args.name.removesuffix(".toml") in builtin_campaigns():
         path = builtin_campaign_path(args.name.removesuffix(".toml"))
@@ -527,8 +535,8 @@ def _parser() -> argparse.ArgumentParser:
     show.add_argument("name", metavar="NAME", help="built-in scenario name (see 'fsvs list')")
     show.set_defaults(handler=_cmd_show)
 
-    # velocity and track: control steps from real images and videos (fsvs.image_cli)
-    from .image_cli import add_commands
+    # velocity and track: control steps from real images and videos (fsvs.cli.image)
+    from .image import add_commands
 
     add_commands(commands)
     return parser
