@@ -199,7 +199,7 @@ def _progress(total: Optional[int], enabled: bool) -> Any:
     if not enabled:
         return None
     try:
-        from tqdm import tqdm  # type: ignore[import-untyped, unused-ignore]
+        from tqdm import tqdm  # type: ignore[import-untyped, import-not-found, unused-ignore]
     except ImportError:
         return None
     return tqdm(total=total, unit="frame", desc="track", leave=False)

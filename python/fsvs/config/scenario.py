@@ -15,7 +15,7 @@ the camera frame) or ``cdMc`` (the start camera in the desired camera frame).
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 from typing import Any, Mapping, Optional, Union
 
@@ -23,7 +23,6 @@ from .._fsvs import CameraError, CameraIntrinsics
 from .limits import MIN_CONTOUR_POINTS
 from .methods import (
     ADAPTIVE_GAIN_METHODS,
-    CORRESPONDENCE_METHODS,
     CORRESPONDENCES,
     DEPTH_MODES,
     DOF_NAMES,
@@ -550,20 +549,17 @@ def with_method(scenario: Scenario, method: str, name: Optional[str] = None) -> 
     gain = scenario.gain
     if scenario.adaptive_gain is not None and adaptive is None:
         gain = scenario.adaptive_gain[1]
+    # the keys of other methods (METHOD_ONLY, as for campaign runs) back to their defaults
+    defaults: dict[str, Any] = {f.name: f.default for f in fields(Scenario)}
+    dropped = {key: defaults[key] for key, owners in METHOD_ONLY.items() if method not in owners}
     return replace(
         scenario,
         method=method,
         gain=gain,
         adaptive_gain=adaptive,
-        pose_source=scenario.pose_source if method == "pbvs" else "contour",
-        correspondence=(
-            scenario.correspondence if method in CORRESPONDENCE_METHODS else "estimated"
-        ),
         name=name if name is not None else f"{scenario.name}--{method}",
         path=scenario.path if method == "path-following" else None,
-        rotation_gain=scenario.rotation_gain if method == "straight-line" else None,
-        shift_method=scenario.shift_method if method == "correspondence-free" else "affine",
-        frequencies=scenario.frequencies if method == "fourier-ibvs" else None,
+        **dropped,
     )
 
 

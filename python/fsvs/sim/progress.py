@@ -22,7 +22,7 @@ def progress_bar(
 ) -> Optional[ProgressBar]:
     """A tqdm bar (``None`` when tqdm is not installed)."""
     try:
-        from tqdm import tqdm  # type: ignore[import-untyped, unused-ignore]
+        from tqdm import tqdm  # type: ignore[import-untyped, import-not-found, unused-ignore]
     except ImportError:
         return None
     bar: ProgressBar = tqdm(total=total, desc=name, unit=unit, leave=leave)
