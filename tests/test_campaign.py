@@ -538,7 +538,7 @@ def test_random_blob_seed_gives_a_valid_recorded_blob_per_trial(
     assert not {s.target_seed for s in other} & set(seeds)
     # Every seed gives a valid blob: the run's target has that seed and builds; its
     # radius (from the harmonic coefficients, densely sampled) is positive everywhere
-    # and at least the 5 % of the size that fsvs.targets.blob asks for at the samples.
+    # and at least the 5 % of the size that fsvs.config.targets.blob asks for at the samples.
     size = campaign.base_data["target"]["size"]
     theta = np.linspace(0.0, 2.0 * np.pi, 4096, endpoint=False)
     h = np.arange(2, 7)

@@ -10,7 +10,7 @@ normalization to unit Frobenius norm with ``H[2, 2] >= 0``.
 
 Every expected value is computed here with numpy (closed-form Rodrigues rotations,
 the pinhole ``x = X/Z``, the plane homography from the two poses, the analytic blob
-outline from ``fsvs.targets.blob_coefficients``); fsvs provides the target shapes, the
+outline from ``fsvs.config.targets.blob_coefficients``); fsvs provides the target shapes, the
 renderer and the contour extraction (``fsvs.imaging``) and the estimate under test.
 
 1. Projected target points, current listed with a cyclic shift (and reversed): the
@@ -167,7 +167,7 @@ def inside_image(cMo: np.ndarray, planar: np.ndarray) -> bool:
 
 def test_numpy_truth_is_consistent() -> None:
     """The reference itself: the plane homography maps the desired projections onto the
-    current ones, equals G_c G_d^-1 (G = [r1 r2 t]), and the outline is fsvs.targets.blob."""
+    current ones, equals G_c G_d^-1 (G = [r1 r2 t]), and the outline is fsvs.config.targets.blob."""
     np.testing.assert_allclose(blob_outline(11, 200), blob(200, BLOB_SIZE, 11), atol=1e-15)
     rng = np.random.default_rng(3)
     planar = blob_outline(11, 200)

@@ -9,11 +9,11 @@ names a method.
 
 Ground truth is built with numpy only (closed-form Rodrigues rotations, a pinhole
 x = X/Z, y = Y/Z, seeded Gaussian pixel noise); fsvs is used for the target
-contours (``fsvs.targets``) and for the estimate under test. The current contour is
+contours (``fsvs.config.targets``) and for the estimate under test. The current contour is
 the projected target listed with a cyclic shift, ``np.roll(projected, s, axis=0)``,
 so the true shift is ``s`` exactly, whatever the perspective.
 
-Views of random blobs (``fsvs.targets.blob``, size 0.1 m, N = 64..512): the camera is
+Views of random blobs (``fsvs.config.targets.blob``, size 0.1 m, N = 64..512): the camera is
 0.8-1.3 m from the target with an out-of-plane tilt of 0-50 deg about a random
 in-plane axis, an in-plane rotation uniform in -180..180 deg and a few cm of
 translation. The desired view is fronto-parallel at 1 m for 75% of the views; the
@@ -399,7 +399,7 @@ def test_similarity_exact_for_a_large_rotation_with_the_default_tolerance():
 
 
 def test_similarity_exact_for_any_rotation_of_package_blobs():
-    """Similarity maps (rotation -180..180 deg, scale 0.5..2) of fsvs.targets blobs:
+    """Similarity maps (rotation -180..180 deg, scale 0.5..2) of fsvs.config.targets blobs:
     the exact shift and rotation with the default tie tolerance."""
     rng = np.random.default_rng(4)
     failures, total = [], 0

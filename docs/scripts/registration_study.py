@@ -2,7 +2,7 @@
 
 The views are those of ``tests/test_registration.py`` (property 2, loaded from there so
 that the study and the test measure the same thing): random blobs
-(``fsvs.targets.blob`` with random seeds, 0.08 m) rendered into 640x480 images of an
+(``fsvs.config.targets.blob`` with random seeds, 0.08 m) rendered into 640x480 images of an
 f = 800 px camera, the current camera tilted by 0-50 deg about a random in-plane axis,
 turned by -180..180 deg in-plane, 0.8-1.3 m away with a few cm of offset; the desired
 camera fronto-parallel at 1 m for half of the views, else tilted by 20 deg at 1 m or

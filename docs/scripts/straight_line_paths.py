@@ -8,7 +8,7 @@ paper-fig2-straight-line-5dof (a 5-petal flower of radius 0.08 m, 128 points,
 1. the paper's Figs. 2 vs 3 (5-DOF, the built-in scenarios as they are);
 2. 6-DOF starts orbiting the target at 1 m: ``cdMc = [c, R]`` with
    ``R = exp(tilt * (cos a, sin a, 0)) @ Rz(15 deg)`` and ``c = (0,0,1) - R (0,0,1)``
-   (:func:`fsvs.paper_figures.orbit_start`), for the straight-line servo with the
+   (:func:`fsvs.viz.paper_figures.orbit_start`), for the straight-line servo with the
    default estimator (``auto`` = homography with all six DOF), with
    ``estimator="fourier"``, and for IBVS;
 3. the pure 90 deg turn about the optical axis, ``cdMc = [0, 0, 0, 0, 0, 90]``;

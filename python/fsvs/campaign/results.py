@@ -67,9 +67,6 @@ SUMMARY_COLUMNS = (
 )
 
 
-_STATUSES = ("converged", "max_iterations", "target_lost", "diverged", "error")
-
-
 @dataclass
 class CampaignResult:
     """The rows of a campaign run: one per (trial, method), in trial then method order.

@@ -20,6 +20,7 @@ from ..config.campaign import Campaign
 from ..config.scenario import scenario_from_dict
 from ..config.schema import ScenarioError
 from ..sim.progress import progress_bar
+from ..sim.result import Status
 from .results import TRIAL_COLUMNS, CampaignResult
 from .sampling import Start, sample_starts, trial_scenario_dict
 
@@ -63,7 +64,7 @@ def _run_job(job: _Job) -> tuple[int, dict[str, Any], float]:
 
 def _error_fields(message: str) -> dict[str, Any]:
     return {
-        "status": "error",
+        "status": Status.ERROR,
         "iterations": 0,
         "final_translation_error_m": math.nan,
         "final_rotation_error_deg": math.nan,
