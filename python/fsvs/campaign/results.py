@@ -18,9 +18,6 @@ import numpy.typing as npt
 from ..config.campaign import Campaign, Range
 from .sampling import Start, sample_starts
 
-Array = npt.NDArray[np.float64]
-
-
 #: Columns of ``trials.csv`` / :attr:`CampaignResult.trials`, in order.
 TRIAL_COLUMNS = (
     "trial",

@@ -13,9 +13,6 @@ import os
 import time
 from typing import Any, Callable, Optional, Sequence
 
-import numpy as np
-import numpy.typing as npt
-
 from ..config.campaign import Campaign
 from ..config.scenario import scenario_from_dict
 from ..config.schema import ScenarioError
@@ -23,9 +20,6 @@ from ..sim.progress import progress_bar
 from ..sim.result import Status
 from .results import TRIAL_COLUMNS, CampaignResult
 from .sampling import Start, sample_starts, trial_scenario_dict
-
-Array = npt.NDArray[np.float64]
-
 
 # --------------------------------------------------------------------------------------------
 # Running

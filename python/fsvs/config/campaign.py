@@ -17,9 +17,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence, Union
 
-import numpy as np
-import numpy.typing as npt
-
 from .methods import (
     ADAPTIVE_GAIN_METHODS,
     METHOD_ONLY,
@@ -31,9 +28,6 @@ from .methods import (
 )
 from .scenario import SCENARIO_KEYS, builtin_scenario_path, builtin_scenarios, scenario_from_dict
 from .schema import MISSING, ScenarioError, Table, read_scenario_dict, type_name
-
-Array = npt.NDArray[np.float64]
-
 
 Range = tuple[float, float]
 

@@ -21,9 +21,6 @@ from .._fsvs import (
     StraightLineServo,
 )
 
-Array = npt.NDArray[np.float64]
-
-
 #: Methods that :class:`ContourLaw` (and ``fsvs velocity`` / ``fsvs track``) can run:
 #: every law that needs no point correspondence.
 VELOCITY_METHODS = (

@@ -4,11 +4,6 @@ from __future__ import annotations
 
 from typing import Any, Optional, Protocol
 
-import numpy as np
-import numpy.typing as npt
-
-Array = npt.NDArray[np.float64]
-
 
 class ProgressBar(Protocol):
     """The part of a tqdm bar the loops use."""
