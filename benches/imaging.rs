@@ -25,8 +25,8 @@ use fsvs_core::geometry::{pose_to_matrix, project_points};
 use fsvs_core::image::extract::{ContourExtractor, ExtractOptions};
 use fsvs_core::image::render::{RenderOptions, Renderer};
 use fsvs_core::image::ImageView;
-use fsvs_core::interaction::{Depths, DofMask};
-use fsvs_core::laws::{CorrespondenceFreeIbvs, InteractionMode};
+use fsvs_core::interaction::Depths;
+use fsvs_core::laws::{CorrespondenceFreeIbvs, CorrespondenceFreeOptions};
 use fsvs_core::registration::{ContourRegistration, RegistrationOptions};
 use fsvs_core::shift::ShiftMethod;
 use fsvs_core::Point2;
@@ -130,12 +130,10 @@ fn bench_extract(cr: &mut Criterion) {
                 CorrespondenceFreeIbvs::new(
                     &d,
                     Depths::Uniform(0.43),
-                    0.5,
-                    ShiftMethod::Affine,
-                    InteractionMode::Desired,
-                    DofMask::all(),
-                    false,
-                    1e-6,
+                    CorrespondenceFreeOptions {
+                        shift_method: ShiftMethod::Affine,
+                        ..CorrespondenceFreeOptions::default()
+                    },
                 ),
                 "law",
             ) else {

@@ -15,10 +15,11 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use fsvs_core::correspondence::Correspondence;
 use fsvs_core::descriptors::fourier_descriptors;
 use fsvs_core::geometry::{pose_to_matrix, project_points};
-use fsvs_core::interaction::{interaction_matrix, Depths, DofMask};
+use fsvs_core::interaction::{interaction_matrix, Depths};
 use fsvs_core::laws::{
-    CorrespondenceFreeIbvs, FourierIbvs, Ibvs, InteractionMode, MomentsServo, PathFollowingServo,
-    PathOptions, Pbvs, RotationSource, StraightLineServo,
+    CorrespondenceFreeIbvs, CorrespondenceFreeOptions, FourierIbvs, FourierOptions, Ibvs,
+    InteractionMode, MomentsOptions, MomentsServo, PathFollowingServo, PathOptions, Pbvs,
+    PbvsOptions, RotationSource, ServoOptions, StraightLineOptions, StraightLineServo,
 };
 use fsvs_core::moments::Plane;
 use fsvs_core::registration::{ContourRegistration, RegistrationOptions};
@@ -87,29 +88,23 @@ fn bench_laws(cr: &mut Criterion) {
         let aligned: Vec<Point2> = (0..n).map(|m| c[(m + n - 17 % n) % n]).collect();
         let depth = Depths::PerPoint(z.clone());
         g.throughput(Throughput::Elements(n as u64));
-        let all = DofMask::all();
-        let law = Ibvs::new(&d, depth.clone(), 0.5, InteractionMode::Desired, all, 1e-6);
+        let law = Ibvs::new(&d, depth.clone(), ServoOptions::default());
         if let Some(mut law) = ok(law, "ibvs_desired", n) {
             g.bench_with_input(BenchmarkId::new("ibvs_desired", n), &aligned, |b, c| {
                 b.iter(|| law.velocity(black_box(c), None))
             });
         }
-        let law = Ibvs::new(&d, depth.clone(), 0.5, InteractionMode::Current, all, 1e-6);
+        let current = ServoOptions {
+            interaction: InteractionMode::Current,
+            ..ServoOptions::default()
+        };
+        let law = Ibvs::new(&d, depth.clone(), current);
         if let Some(mut law) = ok(law, "ibvs_current", n) {
             g.bench_with_input(BenchmarkId::new("ibvs_current", n), &aligned, |b, c| {
                 b.iter(|| law.velocity(black_box(c), None))
             });
         }
-        let law = FourierIbvs::new(
-            &d,
-            depth.clone(),
-            0.5,
-            None,
-            None,
-            InteractionMode::Desired,
-            all,
-            1e-6,
-        );
+        let law = FourierIbvs::new(&d, depth.clone(), FourierOptions::default());
         if let Some(mut law) = ok(law, "fourier_ibvs", n) {
             g.bench_with_input(BenchmarkId::new("fourier_ibvs", n), &aligned, |b, c| {
                 b.iter(|| law.velocity(black_box(c), None))
@@ -118,12 +113,10 @@ fn bench_laws(cr: &mut Criterion) {
         let law = CorrespondenceFreeIbvs::new(
             &d,
             depth.clone(),
-            0.5,
-            ShiftMethod::Affine,
-            InteractionMode::Desired,
-            all,
-            false,
-            1e-6,
+            CorrespondenceFreeOptions {
+                shift_method: ShiftMethod::Affine,
+                ..CorrespondenceFreeOptions::default()
+            },
         );
         if let Some(mut law) = ok(law, "correspondence_free", n) {
             g.bench_with_input(BenchmarkId::new("correspondence_free", n), &c, |b, c| {
@@ -155,7 +148,12 @@ fn bench_laws(cr: &mut Criterion) {
             if n > 4096 {
                 continue;
             }
-            let law = StraightLineServo::new(&d, depth.clone(), 0.5, None, all, src, mode, None);
+            let opts = StraightLineOptions {
+                source: src,
+                correspondence: mode,
+                ..StraightLineOptions::default()
+            };
+            let law = StraightLineServo::new(&d, depth.clone(), opts);
             if let Some(mut law) = ok(law, name, n) {
                 g.bench_with_input(BenchmarkId::new(name, n), input, |b, c| {
                     b.iter(|| law.velocity(black_box(c)))
@@ -177,7 +175,14 @@ fn bench_laws(cr: &mut Criterion) {
             ("moments_desired", InteractionMode::Desired),
             ("moments_mean", InteractionMode::Mean),
         ] {
-            let law = MomentsServo::new(&d, 1.0, None, None, 0.5, mode, all, 1e-6);
+            let opts = MomentsOptions {
+                servo: ServoOptions {
+                    interaction: mode,
+                    ..ServoOptions::default()
+                },
+                ..MomentsOptions::default()
+            };
+            let law = MomentsServo::new(&d, 1.0, opts);
             if let Some(mut law) = ok(law, name, n) {
                 let plane = Plane {
                     a: 0.05,
@@ -190,7 +195,10 @@ fn bench_laws(cr: &mut Criterion) {
             }
         }
         if n <= 4096 {
-            let law = Pbvs::new(0.5, all, Some((nalgebra::Vector3::z(), 1.0)));
+            let law = Pbvs::new(PbvsOptions {
+                plane: Some((nalgebra::Vector3::z(), 1.0)),
+                ..PbvsOptions::default()
+            });
             if let Some(mut law) = ok(law, "pbvs_homography", n) {
                 g.bench_with_input(BenchmarkId::new("pbvs_homography", n), &aligned, |b, c| {
                     b.iter(|| law.velocity_from_points(black_box(c), &d))

@@ -7,8 +7,9 @@ use fsvs_core::descriptors;
 use fsvs_core::geometry;
 use fsvs_core::interaction::{self, Depths, DofMask};
 use fsvs_core::laws::{
-    CorrespondenceFreeIbvs, FourierIbvs, Ibvs, PathFollowingServo, PathOptions, RotationSource,
-    StraightLineServo,
+    CorrespondenceFreeIbvs, CorrespondenceFreeOptions, FourierIbvs, FourierOptions, Ibvs,
+    InteractionMode, PathFollowingServo, PathOptions, RotationSource, ServoLaw, ServoOptions,
+    StraightLineOptions, StraightLineServo,
 };
 use fsvs_core::rotation::{self, RotationEstimator, RotationOptions};
 use fsvs_core::shift::{self, ShiftEstimator};
@@ -320,7 +321,7 @@ pub fn ibvs(data: &[u8]) {
     crate::show!(
         "desired = {desired:?}\ndepth = {depth:?} gain = {gain} {mode:?} {dof:?} rcond = {rcond}"
     );
-    let Ok(mut law) = Ibvs::new(&desired, depth, gain, mode, dof, rcond) else {
+    let Ok(mut law) = Ibvs::new(&desired, depth, servo(gain, mode, dof, rcond)) else {
         return;
     };
     for _ in 0..3 {
@@ -376,16 +377,12 @@ pub fn fourier_ibvs(data: &[u8]) {
     };
     let (gain, mode, dof, rcond) = (inp.gain(), inp.mode(), inp.dof(), inp.rcond());
     crate::show!("desired = {desired:?}\ndepth = {depth:?} freq = {frequencies:?} weights = {weights:?} gain = {gain} {mode:?} {dof:?} rcond = {rcond}");
-    let Ok(mut law) = FourierIbvs::new(
-        &desired,
-        depth,
-        gain,
+    let opts = FourierOptions {
+        servo: servo(gain, mode, dof, rcond),
         frequencies,
-        weights.as_deref(),
-        mode,
-        dof,
-        rcond,
-    ) else {
+        weights,
+    };
+    let Ok(mut law) = FourierIbvs::new(&desired, depth, opts) else {
         return;
     };
     let _ = law.selected_frequencies();
@@ -422,9 +419,12 @@ pub fn correspondence_free(data: &[u8]) {
     let (gain, mode, dof, rcond) = (inp.gain(), inp.mode(), inp.dof(), inp.rcond());
     let subsample = inp.flag();
     crate::show!("desired = {desired:?}\ndepth = {depth:?} {method:?} gain = {gain} {mode:?} {dof:?} subsample = {subsample} rcond = {rcond}");
-    let Ok(mut law) =
-        CorrespondenceFreeIbvs::new(&desired, depth, gain, method, mode, dof, subsample, rcond)
-    else {
+    let opts = CorrespondenceFreeOptions {
+        servo: servo(gain, mode, dof, rcond),
+        shift_method: method,
+        subsample,
+    };
+    let Ok(mut law) = CorrespondenceFreeIbvs::new(&desired, depth, opts) else {
         return;
     };
     for _ in 0..3 {
@@ -485,19 +485,22 @@ pub fn straight_line(data: &[u8]) {
         None
     };
     crate::show!("desired = {desired:?}\ndepth = {depth:?} gain = {gain} rot = {rotation_gain:?} {dof:?} {source:?} {shift_method:?} freq = {frequencies:?}");
-    let Ok(mut law) = StraightLineServo::new(
-        &desired,
-        depth,
-        gain,
+    let defaults = StraightLineOptions::default();
+    let opts = StraightLineOptions {
+        servo: ServoOptions {
+            gain,
+            dof,
+            ..defaults.servo
+        },
         rotation_gain,
-        dof,
         source,
-        match shift_method {
+        correspondence: match shift_method {
             Some(m) => Correspondence::Shift(m),
             None => Correspondence::Given,
         },
         frequencies,
-    ) else {
+    };
+    let Ok(mut law) = StraightLineServo::new(&desired, depth, opts) else {
         return;
     };
     for _ in 0..3 {
@@ -528,21 +531,31 @@ pub fn path_following(data: &[u8]) {
     let desired = inp.contour(n);
     let depth = inp.depths(n);
     let waypoints: Vec<_> = (0..inp.byte() % 4).map(|_| inp.pose()).collect();
+    // the input is read in the order of the former fields (gain first, rcond last but one)
+    let gain = inp.gain();
+    let reach_tolerance_m = inp.mostly(0.005);
+    let reach_tolerance_rad = inp.mostly(0.0175);
+    let regularization = match inp.byte() % 4 {
+        0 => 0.0,
+        1 => inp.any_f64(),
+        _ => 1e-8,
+    };
+    let weight_bounds = match inp.byte() % 4 {
+        0 => Some((inp.mostly(0.0), inp.mostly(3.0))),
+        1 => Some((1.0, 1.0)),
+        _ => None,
+    };
+    let rcond = inp.rcond();
     let opts = PathOptions {
-        gain: inp.gain(),
-        reach_tolerance_m: inp.mostly(0.005),
-        reach_tolerance_rad: inp.mostly(0.0175),
-        regularization: match inp.byte() % 4 {
-            0 => 0.0,
-            1 => inp.any_f64(),
-            _ => 1e-8,
+        servo: ServoOptions {
+            gain,
+            rcond,
+            ..ServoOptions::default()
         },
-        weight_bounds: match inp.byte() % 4 {
-            0 => Some((inp.mostly(0.0), inp.mostly(3.0))),
-            1 => Some((1.0, 1.0)),
-            _ => None,
-        },
-        rcond: inp.rcond(),
+        reach_tolerance_m,
+        reach_tolerance_rad,
+        regularization,
+        weight_bounds,
         correspondence: if inp.byte() % 2 == 0 {
             Correspondence::Given
         } else {
@@ -606,3 +619,14 @@ pub const ALL: &[(&str, Harness)] = &[
     ("straight_line", straight_line),
     ("path_following", path_following),
 ];
+
+/// The shared servo settings of a fuzzed law.
+fn servo(gain: f64, interaction: InteractionMode, dof: DofMask, rcond: f64) -> ServoOptions {
+    ServoOptions {
+        gain,
+        adaptive: None,
+        interaction,
+        dof,
+        rcond,
+    }
+}

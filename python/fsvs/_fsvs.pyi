@@ -10,10 +10,11 @@ Conventions (see ``docs/conventions.md``):
   frame, m/s and rad/s.
 * Poses are 4x4 homogeneous matrices; pose vectors are
   ``[tx, ty, tz, thetaux, thetauy, thetauz]`` in metres and **degrees**.
-* Every invalid input raises a subclass of ``ValueError``.
+* Every invalid input raises a subclass of ``ValueError`` whose ``parameter``
+  names the offending argument (or is ``None``).
 """
 
-from typing import Optional, Sequence, Union, final
+from typing import Any, Optional, Sequence, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -97,6 +98,10 @@ MAX_RENDER_PIXELS: int
 class FsvsError(ValueError):
     """Base class of every error raised by the core."""
 
+    #: The argument (or option, field) the error is about, as the core names it
+    #: (``"gain"``, ``"desired"``, ``"rcond"``, ``"fx"``, ...), or ``None``.
+    parameter: Optional[str]
+
 class ContourError(FsvsError):
     """A contour is invalid: shape, non-finite values, too few points, zero area."""
 
@@ -179,6 +184,7 @@ class ShiftEstimate:
     ties: int
     method: str
     def __repr__(self) -> str: ...
+    def get_all(self) -> dict[str, Any]: ...
 
 def estimate_shift(
     current: _Array,
@@ -221,6 +227,7 @@ class Registration:
     @property
     def homography(self) -> _F64: ...
     def __repr__(self) -> str: ...
+    def get_all(self) -> dict[str, Any]: ...
 
 @final
 class ContourRegistration:
@@ -273,6 +280,7 @@ class RotationEstimate:
     converged: bool
     history_deg: _F64
     def __repr__(self) -> str: ...
+    def get_all(self) -> dict[str, Any]: ...
 
 def estimate_rotation(
     current: _Array,
@@ -396,6 +404,7 @@ class CorrespondenceFreeIBVS:
 @final
 class NormalContourIBVS:
     gain: float
+    adaptive_gain: Optional[AdaptiveGain]
     n_points: int
     def __new__(
         cls,
@@ -422,10 +431,13 @@ class NormalContourIBVS:
     def error(self) -> _F64: ...
     @property
     def error_rms(self) -> float: ...
+    @property
+    def applied_gain(self) -> float: ...
 
 @final
 class StraightLineServo:
     gain: float
+    adaptive_gain: Optional[AdaptiveGain]
     rotation_gain: float
     n_points: int
     def __new__(
@@ -456,10 +468,13 @@ class StraightLineServo:
     def estimator(self) -> str: ...
     @property
     def error_rms(self) -> float: ...
+    @property
+    def applied_gain(self) -> float: ...
 
 @final
 class MomentsServo:
     gain: float
+    adaptive_gain: Optional[AdaptiveGain]
     def __new__(
         cls,
         desired: _Array,
@@ -488,10 +503,13 @@ class MomentsServo:
     def desired_interaction(self) -> _F64: ...
     @property
     def error_rms(self) -> float: ...
+    @property
+    def applied_gain(self) -> float: ...
 
 @final
 class PBVS:
     gain: float
+    adaptive_gain: Optional[AdaptiveGain]
     def __new__(
         cls,
         gain: float = 0.5,
@@ -507,10 +525,13 @@ class PBVS:
     def shift(self) -> int: ...
     @property
     def pose(self) -> _F64: ...
+    @property
+    def applied_gain(self) -> float: ...
 
 @final
 class PathFollowingServo:
     gain: float
+    adaptive_gain: Optional[AdaptiveGain]
     n_points: int
     def __new__(
         cls,
@@ -552,6 +573,8 @@ class PathFollowingServo:
     def bound_active(self) -> bool: ...
     @property
     def error_rms(self) -> float: ...
+    @property
+    def applied_gain(self) -> float: ...
 
 # --- images --------------------------------------------------------------------
 

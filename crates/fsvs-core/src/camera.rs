@@ -115,6 +115,18 @@ fn check_finite(points: &[Point2], name: &'static str) -> Result<(), CameraError
     }
 }
 
+impl CameraError {
+    /// The argument or intrinsic the error is about (`fx`, `cy`, `points`, ...).
+    pub fn parameter(&self) -> Option<&'static str> {
+        match self {
+            Self::BadFocal { name, .. }
+            | Self::BadPrincipalPoint { name, .. }
+            | Self::NonFinite { name, .. }
+            | Self::Overflow { name, .. } => Some(name),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

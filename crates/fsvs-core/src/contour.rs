@@ -388,6 +388,21 @@ pub(crate) fn resample_segments_into(
     Ok(())
 }
 
+impl ContourError {
+    /// The argument the error is about (`desired`, `current`, `n`, ...).
+    pub fn parameter(&self) -> Option<&'static str> {
+        match self {
+            Self::TooFewPoints { name, .. }
+            | Self::NonFinite { name, .. }
+            | Self::Degenerate { name, .. }
+            | Self::TooLarge { name, .. }
+            | Self::LengthMismatch { name, .. }
+            | Self::NonFiniteValue { name, .. } => Some(name),
+            Self::BadCount { .. } | Self::CountTooLarge { .. } => Some("n"),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

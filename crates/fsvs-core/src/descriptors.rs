@@ -85,6 +85,18 @@ pub fn signed_frequency(k: usize, n: usize) -> i64 {
     }
 }
 
+/// DFT indices of the `k` lowest |signed frequency| of length `n`, ordered
+/// `0, 1, −1, 2, −2, …` (`min(k, n)` indices; ties by the sign, positive first).
+pub fn lowest_frequencies(n: usize, k: usize) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..n).collect();
+    idx.sort_by_key(|&i| {
+        let s = signed_frequency(i, n);
+        (s.unsigned_abs(), s < 0)
+    });
+    idx.truncate(k.min(n));
+    idx
+}
+
 /// Writes `z_n = x_n + i·y_n` into `buf`.
 pub fn to_complex(points: &[Point2], buf: &mut [Complex64]) {
     for (b, p) in buf.iter_mut().zip(points) {

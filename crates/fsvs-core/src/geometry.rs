@@ -575,6 +575,23 @@ pub fn nearest_rotation(m: &Matrix3<f64>) -> Result<Matrix3<f64>, GeometryError>
     Ok(u * d * vt)
 }
 
+impl GeometryError {
+    /// The argument the error is about (`cdMc`, `points`, ...; `None` for a
+    /// homography that cannot be formed).
+    pub fn parameter(&self) -> Option<&'static str> {
+        match self {
+            Self::NonFinite { name }
+            | Self::NotRotation { name, .. }
+            | Self::NotHomogeneous { name }
+            | Self::ZeroDepth { name, .. }
+            | Self::AngleTooLarge { name, .. }
+            | Self::Plane { name, .. }
+            | Self::Length { name, .. } => Some(name),
+            Self::Homography(_) => None,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

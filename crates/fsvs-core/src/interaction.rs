@@ -261,6 +261,20 @@ pub fn pseudo_inverse(m: &DMatrix<f64>, rcond: f64) -> Result<DMatrix<f64>, Inte
     crate::linalg::pinv(m, rcond).ok_or(InteractionError::NotFinite)
 }
 
+impl InteractionError {
+    /// The argument the error is about (`depth`, `dof`, `rcond`, a contour's name, ...).
+    pub fn parameter(&self) -> Option<&'static str> {
+        match self {
+            Self::Contour(e) => e.parameter(),
+            Self::BadDepth { .. } | Self::DepthLength { .. } => Some("depth"),
+            Self::UnknownDof(_) | Self::DuplicateDof(_) | Self::EmptyDof => Some("dof"),
+            Self::BadRcond(_) => Some("rcond"),
+            Self::NotFinite => None,
+            Self::Shape { name, .. } => Some(name),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -825,6 +825,22 @@ fn wrap_angle(a: f64) -> f64 {
     x
 }
 
+impl MomentError {
+    /// The argument the error is about (`desired`, `plane`, `order`, `invariants`, ...).
+    pub fn parameter(&self) -> Option<&'static str> {
+        match self {
+            Self::TooFewPoints { name, .. }
+            | Self::Degenerate { name, .. }
+            | Self::BadParameter { name, .. } => Some(name),
+            Self::NonFinite(name) | Self::Range(name) | Self::ZeroArea(name) => Some(name),
+            Self::BehindCamera { .. } => Some("plane"),
+            Self::Order { .. } => Some("order"),
+            Self::AlphaFrequency(_) => Some("alpha_frequency"),
+            Self::Invariant(_) => Some("invariants"),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -937,6 +937,19 @@ pub fn contour_pose(
     Ok((homography_pose(&reg.homography, normal, distance)?, reg))
 }
 
+impl RegistrationError {
+    /// The argument or option the error is about (`None` when no homography was found).
+    pub fn parameter(&self) -> Option<&'static str> {
+        match self {
+            Self::Contour(e) => e.parameter(),
+            Self::Shift(e) => e.parameter(),
+            Self::Geometry(e) => e.parameter(),
+            Self::BadOption { name, .. } => Some(name),
+            Self::NoHomography => None,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

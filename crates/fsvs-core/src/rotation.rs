@@ -36,9 +36,8 @@ use num_complex::Complex64;
 use thiserror::Error;
 
 use crate::contour::{check_same_length, ContourError};
-use crate::descriptors::{to_complex, FftPair};
+use crate::descriptors::{lowest_frequencies, to_complex, FftPair};
 use crate::geometry::{check_rotation, so3_exp, so3_log, warp_rotation_into, GeometryError};
-use crate::laws::lowest_frequencies;
 use crate::Point2;
 
 const MAX_UNKNOWNS: usize = 7;
@@ -599,6 +598,21 @@ pub fn taylor_warp(
             [f(x0.x, a1.x, a2.x), f(x0.y, a1.y, a2.y)]
         })
         .collect())
+}
+
+impl RotationError {
+    /// The argument the error is about (`axes`, `model`, `frequencies`, ...).
+    pub fn parameter(&self) -> Option<&'static str> {
+        match self {
+            Self::Contour(e) => e.parameter(),
+            Self::Geometry(e) => e.parameter(),
+            Self::UnknownAxes(_) => Some("axes"),
+            Self::UnknownModel(_) => Some("model"),
+            Self::BadFrequencies { .. } => Some("frequencies"),
+            Self::BadSetting { name, .. } => Some(name),
+            Self::Singular => None,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -1018,6 +1018,18 @@ pub fn shift_scores(
     Ok(est.score_all(current)?.to_vec())
 }
 
+impl ShiftError {
+    /// The argument the error is about (`current`, `method`, `tie_tolerance`, ...).
+    pub fn parameter(&self) -> Option<&'static str> {
+        match self {
+            Self::Contour(e) => e.parameter(),
+            Self::UnknownMethod(_) => Some("method"),
+            Self::LengthMismatch { .. } => Some("current"),
+            Self::BadTolerance(_) => Some("tie_tolerance"),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

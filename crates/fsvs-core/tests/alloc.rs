@@ -11,8 +11,9 @@ use fsvs_core::correspondence::Correspondence;
 use fsvs_core::geometry::{pose_to_matrix, project_points};
 use fsvs_core::interaction::{Depths, DofMask};
 use fsvs_core::laws::{
-    AdaptiveGain, CorrespondenceFreeIbvs, FourierIbvs, Ibvs, InteractionMode, MomentsServo,
-    PathFollowingServo, PathOptions, Pbvs, RotationSource, StraightLineServo,
+    AdaptiveGain, CorrespondenceFreeIbvs, CorrespondenceFreeOptions, FourierIbvs, FourierOptions,
+    Ibvs, InteractionMode, MomentsOptions, MomentsServo, PathFollowingServo, PathOptions, Pbvs,
+    PbvsOptions, RotationSource, ServoLaw, ServoOptions, StraightLineOptions, StraightLineServo,
 };
 use fsvs_core::moments::Plane;
 use fsvs_core::registration::{contour_pose, ContourRegistration, RegistrationOptions};
@@ -84,15 +85,19 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
         InteractionMode::Mean,
     ] {
         for dof in [all, five] {
-            let mut law = Ibvs::new(&d, zdesired.clone(), 0.5, mode, dof, 1e-6)?;
+            let mut law = Ibvs::new(&d, zdesired.clone(), so(mode, dof))?;
             report.push((
                 format!("ibvs {mode:?}"),
                 allocations(|| {
                     assert!(law.velocity(&c, Some(&zcurrent)).is_ok());
                 }),
             ));
-            let mut law =
-                FourierIbvs::new(&d, zdesired.clone(), 0.5, Some(40), None, mode, dof, 1e-6)?;
+            let opts = FourierOptions {
+                servo: so(mode, dof),
+                frequencies: Some(40),
+                weights: None,
+            };
+            let mut law = FourierIbvs::new(&d, zdesired.clone(), opts)?;
             report.push((
                 format!("fourier {mode:?}"),
                 allocations(|| {
@@ -106,16 +111,12 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
                 ShiftMethod::Similarity,
                 ShiftMethod::Phase,
             ] {
-                let mut law = CorrespondenceFreeIbvs::new(
-                    &d,
-                    zdesired.clone(),
-                    0.5,
-                    method,
-                    mode,
-                    all,
-                    sub,
-                    1e-6,
-                )?;
+                let opts = CorrespondenceFreeOptions {
+                    servo: so(mode, all),
+                    shift_method: method,
+                    subsample: sub,
+                };
+                let mut law = CorrespondenceFreeIbvs::new(&d, zdesired.clone(), opts)?;
                 report.push((
                     format!("correspondence-free {mode:?} {method:?} {sub}"),
                     allocations(|| {
@@ -139,12 +140,7 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
     let mut law = CorrespondenceFreeIbvs::new(
         &d,
         Depths::Uniform(1.0),
-        0.5,
-        ShiftMethod::Affine,
-        InteractionMode::Desired,
-        all,
-        false,
-        1e-6,
+        CorrespondenceFreeOptions::default(),
     )?;
     report.push((
         "correspondence-free resampled".into(),
@@ -166,8 +162,17 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
             ),
             (Correspondence::default(), " + registration", &rolled),
         ] {
-            let mut law =
-                StraightLineServo::new(&d, zdesired.clone(), 0.5, None, dof, source, mode, None)?;
+            let defaults = StraightLineOptions::default();
+            let opts = StraightLineOptions {
+                servo: ServoOptions {
+                    dof,
+                    ..defaults.servo
+                },
+                source,
+                correspondence: mode,
+                ..defaults
+            };
+            let mut law = StraightLineServo::new(&d, zdesired.clone(), opts)?;
             report.push((
                 format!("straight-line {source:?}{name}"),
                 allocations(|| {
@@ -202,7 +207,7 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
             assert!(law.velocity(&c, Some(&pose)).is_ok());
         }),
     ));
-    let mut law = Ibvs::new(&d, zdesired, 0.5, InteractionMode::Desired, all, 1e-6)?;
+    let mut law = Ibvs::new(&d, zdesired, ServoOptions::default())?;
     law.set_adaptive_gain(Some(AdaptiveGain::new(0.1, 0.5, 20.0)?));
     report.push((
         "ibvs adaptive gain".into(),
@@ -221,7 +226,11 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
         InteractionMode::Mean,
     ] {
         for dof in [all, five] {
-            let mut law = MomentsServo::new(&d, 1.0, None, None, 0.5, mode, dof, 1e-6)?;
+            let opts = MomentsOptions {
+                servo: so(mode, dof),
+                ..MomentsOptions::default()
+            };
+            let mut law = MomentsServo::new(&d, 1.0, opts)?;
             report.push((
                 format!("moments {mode:?}"),
                 allocations(|| {
@@ -230,7 +239,10 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
             ));
         }
     }
-    let mut law = Pbvs::new(0.5, all, Some((Vector3::z(), 1.0)))?;
+    let mut law = Pbvs::new(PbvsOptions {
+        plane: Some((Vector3::z(), 1.0)),
+        ..PbvsOptions::default()
+    })?;
     report.push((
         "pbvs pose".into(),
         allocations(|| {
@@ -280,4 +292,12 @@ fn control_laws_do_not_allocate() -> Result<(), Box<dyn std::error::Error>> {
     assert!(bad.is_empty(), "allocating laws: {bad:?}");
     assert!(report.len() >= 30);
     Ok(())
+}
+
+fn so(interaction: InteractionMode, dof: DofMask) -> ServoOptions {
+    ServoOptions {
+        interaction,
+        dof,
+        ..ServoOptions::default()
+    }
 }

@@ -15,8 +15,9 @@
 use fsvs_core::correspondence::Correspondence;
 use fsvs_core::interaction::{Depths, DofMask};
 use fsvs_core::laws::{
-    CorrespondenceFreeIbvs, FourierIbvs, Ibvs, InteractionMode, MomentsServo, PathFollowingServo,
-    PathOptions, Pbvs, RotationSource, StraightLineServo,
+    CorrespondenceFreeIbvs, CorrespondenceFreeOptions, FourierIbvs, FourierOptions, Ibvs,
+    InteractionMode, MomentsOptions, MomentsServo, PathFollowingServo, PathOptions, Pbvs,
+    PbvsOptions, RotationSource, ServoOptions, StraightLineOptions, StraightLineServo,
 };
 use fsvs_core::moments::{moment_features, polygon_moments, Plane, INVARIANT_NAMES};
 use fsvs_core::rotation::{estimate_rotation, Axes, RotationModel, RotationOptions};
@@ -202,14 +203,14 @@ proptest! {
     fn point_laws_never_panic_and_ok_velocities_are_finite(case in cases()) {
         let s = case.selector;
         let z = Depths::Uniform(1.0);
-        if let Ok(mut law) = Ibvs::new(&case.desired, z.clone(), 0.5, mode(s), dof(s), 1e-6) {
+        if let Ok(mut law) = Ibvs::new(&case.desired, z.clone(), so(mode(s), dof(s))) {
             if let Ok(v) = law.velocity(&case.current, None) {
                 prop_assert!(finite(&v), "IBVS {v:?}");
             }
         }
         let k = if s % 2 == 0 { None } else { Some(1 + s as usize % case.desired.len()) };
         if let Ok(mut law) =
-            FourierIbvs::new(&case.desired, z.clone(), 0.5, k, None, mode(s), dof(s), 1e-6)
+            FourierIbvs::new(&case.desired, z.clone(), FourierOptions { servo: so(mode(s), dof(s)), frequencies: k, weights: None })
         {
             if let Ok(v) = law.velocity(&case.current, None) {
                 prop_assert!(finite(&v), "FourierIBVS {v:?}");
@@ -229,7 +230,7 @@ proptest! {
         let s = case.selector;
         let z = Depths::Uniform(1.0);
         if let Ok(mut law) = CorrespondenceFreeIbvs::new(
-            &case.desired, z.clone(), 0.5, method(s), mode(s), dof(s), s % 2 == 0, 1e-6,
+            &case.desired, z.clone(), CorrespondenceFreeOptions { servo: so(mode(s), dof(s)), shift_method: method(s), subsample: s % 2 == 0 },
         ) {
             if let Ok(v) = law.velocity(&case.current, None) {
                 prop_assert!(finite(&v), "CorrespondenceFree {v:?}");
@@ -243,7 +244,7 @@ proptest! {
                 _ => Correspondence::Given,
             };
             if let Ok(mut law) =
-                StraightLineServo::new(&case.desired, z.clone(), 0.5, None, d, source, shift, None)
+                StraightLineServo::new(&case.desired, z.clone(), StraightLineOptions { servo: ServoOptions { dof: d, ..StraightLineOptions::default().servo }, source, correspondence: shift, ..StraightLineOptions::default() })
             {
                 if let Ok(v) = law.velocity(&case.current) {
                     prop_assert!(finite(&v), "StraightLine {source:?} {v:?}");
@@ -267,16 +268,24 @@ proptest! {
             }
         }
         if let Ok(mut law) =
-            MomentsServo::new(&case.desired, 1.0, None, None, 0.5, mode(s), dof(s), 1e-6)
+            MomentsServo::new(&case.desired, 1.0, MomentsOptions { servo: so(mode(s), dof(s)), ..MomentsOptions::default() })
         {
             if let Ok(v) = law.velocity(&case.current, Some(&plane)) {
                 prop_assert!(finite(&v), "Moments {v:?}");
             }
         }
-        if let Ok(mut law) = Pbvs::new(0.5, dof(s), Some((Vector3::z(), 1.0))) {
+        if let Ok(mut law) = Pbvs::new(PbvsOptions { servo: so(InteractionMode::Desired, dof(s)), plane: Some((Vector3::z(), 1.0)) }) {
             if let Ok(v) = law.velocity_from_points(&case.current, &case.desired) {
                 prop_assert!(finite(&v), "PBVS {v:?}");
             }
         }
+    }
+}
+
+fn so(interaction: InteractionMode, dof: DofMask) -> ServoOptions {
+    ServoOptions {
+        interaction,
+        dof,
+        ..ServoOptions::default()
     }
 }

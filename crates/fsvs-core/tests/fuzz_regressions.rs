@@ -271,8 +271,8 @@ fn within_20_s<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
 /// The DLT system is checked and every SVD in the core has an iteration cap now.
 #[test]
 fn homography_of_huge_points_is_an_error_not_a_hang() {
-    use fsvs_core::interaction::{Depths, DofMask};
-    use fsvs_core::laws::{RotationSource, StraightLineServo};
+    use fsvs_core::interaction::Depths;
+    use fsvs_core::laws::{RotationSource, StraightLineOptions, StraightLineServo};
     let d = blob(64);
     let current: Vec<[f64; 2]> = d
         .iter()
@@ -285,12 +285,11 @@ fn homography_of_huge_points_is_an_error_not_a_hang() {
         let mut law = StraightLineServo::new(
             &d,
             Depths::Uniform(1.0),
-            0.5,
-            None,
-            DofMask::all(),
-            RotationSource::Homography,
-            Correspondence::Given,
-            None,
+            StraightLineOptions {
+                source: RotationSource::Homography,
+                correspondence: Correspondence::Given,
+                ..StraightLineOptions::default()
+            },
         )
         .expect("a valid law");
         law.velocity(&current)

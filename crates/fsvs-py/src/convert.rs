@@ -64,143 +64,189 @@ fn fmt_shape(shape: &[usize]) -> String {
 
 /// Points `(N, 2)` or `(N, 1, 2)` → `Vec<[x, y]>` (values unchecked: the core validates).
 pub fn points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Point2>> {
-    let arr = obj
-        .extract::<PyArrayLikeDyn<'_, f64, AllowTypeChange>>()
-        .map_err(|e| {
-            contour_err(format!(
+    crate::errors::tag(
+        name,
+        (|| -> PyResult<Vec<Point2>> {
+            let arr = obj
+                .extract::<PyArrayLikeDyn<'_, f64, AllowTypeChange>>()
+                .map_err(|e| {
+                    contour_err(format!(
                 "{name}: expected an array of numbers of shape (N, 2), could not convert it ({e})"
             ))
-        })?;
-    let shape = arr.shape();
-    if !matches!(shape, [_, 2] | [_, 1, 2]) {
-        return Err(ContourError::new_err(format!(
-            "{name}: expected shape (N, 2) or (N, 1, 2), got {}",
-            fmt_shape(shape)
-        )));
-    }
-    // Called on every control step: copy straight into the points (one allocation,
-    // no intermediate buffer) when the array is C-contiguous, as numpy arrays
-    // usually are (`as_slice` also accepts Fortran order, hence the explicit test).
-    Ok(match arr.as_slice() {
-        Ok(s) if arr.is_c_contiguous() => s.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
-        _ => {
-            let data: Vec<f64> = arr.as_array().iter().copied().collect();
-            data.chunks_exact(2).map(|c| [c[0], c[1]]).collect()
-        }
-    })
+                })?;
+            let shape = arr.shape();
+            if !matches!(shape, [_, 2] | [_, 1, 2]) {
+                return Err(ContourError::new_err(format!(
+                    "{name}: expected shape (N, 2) or (N, 1, 2), got {}",
+                    fmt_shape(shape)
+                )));
+            }
+            // Called on every control step: copy straight into the points (one allocation,
+            // no intermediate buffer) when the array is C-contiguous, as numpy arrays
+            // usually are (`as_slice` also accepts Fortran order, hence the explicit test).
+            Ok(match arr.as_slice() {
+                Ok(s) if arr.is_c_contiguous() => s.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
+                _ => {
+                    let data: Vec<f64> = arr.as_array().iter().copied().collect();
+                    data.chunks_exact(2).map(|c| [c[0], c[1]]).collect()
+                }
+            })
+        })(),
+    )
 }
 
 /// 3D points `(N, 3)`, or planar `(N, 2)` (z = 0).
 pub fn points3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 3]>> {
-    let (shape, data) = as_f64(obj, name, "(N, 3)", geometry_err)?;
-    match shape.as_slice() {
-        [_, 3] => Ok(data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()),
-        [_, 2] => Ok(data.chunks_exact(2).map(|c| [c[0], c[1], 0.0]).collect()),
-        _ => Err(GeometryError::new_err(format!(
+    crate::errors::tag(
+        name,
+        (|| -> PyResult<Vec<[f64; 3]>> {
+            let (shape, data) = as_f64(obj, name, "(N, 3)", geometry_err)?;
+            match shape.as_slice() {
+                [_, 3] => Ok(data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()),
+                [_, 2] => Ok(data.chunks_exact(2).map(|c| [c[0], c[1], 0.0]).collect()),
+                _ => Err(GeometryError::new_err(format!(
             "{name}: expected shape (N, 3) (or (N, 2) for points on the plane z = 0), got {}",
             fmt_shape(&shape)
         ))),
-    }
+            }
+        })(),
+    )
 }
 
 /// A scalar or `(N,)` depth (metres; the core checks the values and the length).
 pub fn depths(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Depths> {
-    if obj.is_instance_of::<PyBool>() {
-        return Err(InteractionError::new_err(format!(
-            "{name}: expected a number of metres or an (N,) array, got a bool"
-        )));
-    }
-    if obj.is_instance_of::<PyFloat>() || obj.extract::<i64>().is_ok() {
-        let z: f64 = obj.extract().map_err(|e| {
-            InteractionError::new_err(format!("{name}: expected a number of metres ({e})"))
-        })?;
-        return Ok(Depths::Uniform(z));
-    }
-    let (shape, data) = as_f64(obj, name, "() or (N,)", interaction_err)?;
-    match shape.as_slice() {
-        [] => Ok(Depths::Uniform(data.first().copied().unwrap_or(f64::NAN))),
-        [_] => Ok(Depths::PerPoint(data)),
-        _ => Err(InteractionError::new_err(format!(
-            "{name}: expected a scalar or shape (N,), got {}",
-            fmt_shape(&shape)
-        ))),
-    }
+    crate::errors::tag(
+        name,
+        (|| -> PyResult<Depths> {
+            if obj.is_instance_of::<PyBool>() {
+                return Err(InteractionError::new_err(format!(
+                    "{name}: expected a number of metres or an (N,) array, got a bool"
+                )));
+            }
+            if obj.is_instance_of::<PyFloat>() || obj.extract::<i64>().is_ok() {
+                let z: f64 = obj.extract().map_err(|e| {
+                    InteractionError::new_err(format!("{name}: expected a number of metres ({e})"))
+                })?;
+                return Ok(Depths::Uniform(z));
+            }
+            let (shape, data) = as_f64(obj, name, "() or (N,)", interaction_err)?;
+            match shape.as_slice() {
+                [] => Ok(Depths::Uniform(data.first().copied().unwrap_or(f64::NAN))),
+                [_] => Ok(Depths::PerPoint(data)),
+                _ => Err(InteractionError::new_err(format!(
+                    "{name}: expected a scalar or shape (N,), got {}",
+                    fmt_shape(&shape)
+                ))),
+            }
+        })(),
+    )
 }
 
 /// A real vector of exactly `n` values.
 pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
-    let (shape, data) = as_f64(obj, name, &format!("({N},)"), geometry_err)?;
-    if shape.as_slice() != [N] {
-        return Err(GeometryError::new_err(format!(
-            "{name}: expected shape ({N},), got {}",
-            fmt_shape(&shape)
-        )));
-    }
-    let mut out = [0.0; N];
-    out.copy_from_slice(&data);
-    Ok(out)
+    crate::errors::tag(
+        name,
+        (|| -> PyResult<[f64; N]> {
+            let (shape, data) = as_f64(obj, name, &format!("({N},)"), geometry_err)?;
+            if shape.as_slice() != [N] {
+                return Err(GeometryError::new_err(format!(
+                    "{name}: expected shape ({N},), got {}",
+                    fmt_shape(&shape)
+                )));
+            }
+            let mut out = [0.0; N];
+            out.copy_from_slice(&data);
+            Ok(out)
+        })(),
+    )
 }
 
 /// A real vector of any length (weights).
 pub fn weights(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
-    let (shape, data) = as_f64(obj, name, "(K,)", law_err)?;
-    if shape.len() != 1 {
-        return Err(LawError::new_err(format!(
-            "{name}: expected a 1-D array, got shape {}",
-            fmt_shape(&shape)
-        )));
-    }
-    Ok(data)
+    crate::errors::tag(
+        name,
+        (|| -> PyResult<Vec<f64>> {
+            let (shape, data) = as_f64(obj, name, "(K,)", law_err)?;
+            if shape.len() != 1 {
+                return Err(LawError::new_err(format!(
+                    "{name}: expected a 1-D array, got shape {}",
+                    fmt_shape(&shape)
+                )));
+            }
+            Ok(data)
+        })(),
+    )
 }
 
 /// A `(3, 3)` matrix.
 pub fn matrix3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix3<f64>> {
-    let (shape, data) = as_f64(obj, name, "(3, 3)", geometry_err)?;
-    if shape.as_slice() != [3, 3] {
-        return Err(GeometryError::new_err(format!(
-            "{name}: expected shape (3, 3), got {}",
-            fmt_shape(&shape)
-        )));
-    }
-    Ok(Matrix3::from_row_slice(&data))
+    crate::errors::tag(
+        name,
+        (|| -> PyResult<Matrix3<f64>> {
+            let (shape, data) = as_f64(obj, name, "(3, 3)", geometry_err)?;
+            if shape.as_slice() != [3, 3] {
+                return Err(GeometryError::new_err(format!(
+                    "{name}: expected shape (3, 3), got {}",
+                    fmt_shape(&shape)
+                )));
+            }
+            Ok(Matrix3::from_row_slice(&data))
+        })(),
+    )
 }
 
 /// A `(4, 4)` matrix.
 pub fn matrix4(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix4<f64>> {
-    let (shape, data) = as_f64(obj, name, "(4, 4)", geometry_err)?;
-    if shape.as_slice() != [4, 4] {
-        return Err(GeometryError::new_err(format!(
-            "{name}: expected shape (4, 4), got {}",
-            fmt_shape(&shape)
-        )));
-    }
-    Ok(Matrix4::from_row_slice(&data))
+    crate::errors::tag(
+        name,
+        (|| -> PyResult<Matrix4<f64>> {
+            let (shape, data) = as_f64(obj, name, "(4, 4)", geometry_err)?;
+            if shape.as_slice() != [4, 4] {
+                return Err(GeometryError::new_err(format!(
+                    "{name}: expected shape (4, 4), got {}",
+                    fmt_shape(&shape)
+                )));
+            }
+            Ok(Matrix4::from_row_slice(&data))
+        })(),
+    )
 }
 
 /// A stack of poses `(M, 4, 4)` (or a single `(4, 4)`), for waypoints.
 pub fn poses(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Matrix4<f64>>> {
-    let (shape, data) = as_f64(obj, name, "(M, 4, 4)", geometry_err)?;
-    match shape.as_slice() {
-        [_, 4, 4] => Ok(data.chunks_exact(16).map(Matrix4::from_row_slice).collect()),
-        [4, 4] => Ok(vec![Matrix4::from_row_slice(&data)]),
-        [0] => Ok(Vec::new()),
-        _ => Err(GeometryError::new_err(format!(
-            "{name}: expected shape (M, 4, 4), got {}",
-            fmt_shape(&shape)
-        ))),
-    }
+    crate::errors::tag(
+        name,
+        (|| -> PyResult<Vec<Matrix4<f64>>> {
+            let (shape, data) = as_f64(obj, name, "(M, 4, 4)", geometry_err)?;
+            match shape.as_slice() {
+                [_, 4, 4] => Ok(data.chunks_exact(16).map(Matrix4::from_row_slice).collect()),
+                [4, 4] => Ok(vec![Matrix4::from_row_slice(&data)]),
+                [0] => Ok(Vec::new()),
+                _ => Err(GeometryError::new_err(format!(
+                    "{name}: expected shape (M, 4, 4), got {}",
+                    fmt_shape(&shape)
+                ))),
+            }
+        })(),
+    )
 }
 
 /// A non-negative integer count (e.g. `n`, `frequencies`) as `usize`, with a
 /// `ValueError` subclass (made by `err`) naming the argument otherwise.
 pub fn count(obj: &Bound<'_, PyAny>, name: &str, err: fn(String) -> PyErr) -> PyResult<usize> {
-    if obj.is_instance_of::<PyBool>() {
-        return Err(err(format!("{name} must be an integer, got a bool")));
-    }
-    let v: i128 = obj
-        .extract()
-        .map_err(|_| err(format!("{name} must be an integer, got {}", describe(obj))))?;
-    usize::try_from(v).map_err(|_| err(format!("{name} must be a non-negative integer, got {v}")))
+    crate::errors::tag(
+        name,
+        (|| -> PyResult<usize> {
+            if obj.is_instance_of::<PyBool>() {
+                return Err(err(format!("{name} must be an integer, got a bool")));
+            }
+            let v: i128 = obj
+                .extract()
+                .map_err(|_| err(format!("{name} must be an integer, got {}", describe(obj))))?;
+            usize::try_from(v)
+                .map_err(|_| err(format!("{name} must be a non-negative integer, got {v}")))
+        })(),
+    )
 }
 
 /// An optional count (None stays None).
@@ -235,50 +281,65 @@ fn describe(obj: &Bound<'_, PyAny>) -> String {
 
 /// A list of DOF names from a Python sequence of str (None = all six).
 pub fn dof_list(obj: Option<&Bound<'_, PyAny>>) -> PyResult<DofMask> {
-    match obj {
-        None => Ok(DofMask::all()),
-        Some(o) if o.is_none() => Ok(DofMask::all()),
-        Some(o) => {
-            if o.is_instance_of::<pyo3::types::PyString>() {
-                return Err(InteractionError::new_err(format!(
+    crate::errors::tag(
+        "dof",
+        (|| -> PyResult<DofMask> {
+            match obj {
+                None => Ok(DofMask::all()),
+                Some(o) if o.is_none() => Ok(DofMask::all()),
+                Some(o) => {
+                    if o.is_instance_of::<pyo3::types::PyString>() {
+                        return Err(InteractionError::new_err(format!(
                     "dof must be a list of names such as [\"tx\", \"ty\", \"tz\", \"rx\", \"rz\"], got the string {}",
                     describe(o)
                 )));
+                    }
+                    let names: Vec<String> = o.extract().map_err(|_| {
+                        InteractionError::new_err(format!(
+                            "dof must be a list of names from tx, ty, tz, rx, ry, rz, got {}",
+                            describe(o)
+                        ))
+                    })?;
+                    DofMask::from_names(&names).py_err()
+                }
             }
-            let names: Vec<String> = o.extract().map_err(|_| {
-                InteractionError::new_err(format!(
-                    "dof must be a list of names from tx, ty, tz, rx, ry, rz, got {}",
-                    describe(o)
-                ))
-            })?;
-            DofMask::from_names(&names).py_err()
-        }
-    }
+        })(),
+    )
 }
 
 /// A 1-D complex128 array (descriptors).
 pub fn complex_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<num_complex::Complex64>> {
-    let arr = obj
-        .extract::<numpy::PyArrayLike1<'_, num_complex::Complex64, AllowTypeChange>>()
-        .map_err(|_| {
-            ContourError::new_err(format!(
-                "{name}: expected a 1-D array of complex numbers of shape (N,), got {}",
-                describe(obj)
-            ))
-        })?;
-    Ok(arr.as_array().iter().copied().collect())
+    crate::errors::tag(
+        name,
+        (|| -> PyResult<Vec<num_complex::Complex64>> {
+            let arr = obj
+                .extract::<numpy::PyArrayLike1<'_, num_complex::Complex64, AllowTypeChange>>()
+                .map_err(|_| {
+                    ContourError::new_err(format!(
+                        "{name}: expected a 1-D array of complex numbers of shape (N,), got {}",
+                        describe(obj)
+                    ))
+                })?;
+            Ok(arr.as_array().iter().copied().collect())
+        })(),
+    )
 }
 
 /// A real 2-D matrix of any shape.
 pub fn matrix(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<nalgebra::DMatrix<f64>> {
-    let (shape, data) = as_f64(obj, name, "(R, C)", interaction_err)?;
-    match shape.as_slice() {
-        [r, c] => Ok(nalgebra::DMatrix::from_row_slice(*r, *c, &data)),
-        _ => Err(InteractionError::new_err(format!(
-            "{name}: expected a 2-D matrix, got shape {}",
-            fmt_shape(&shape)
-        ))),
-    }
+    crate::errors::tag(
+        name,
+        (|| -> PyResult<nalgebra::DMatrix<f64>> {
+            let (shape, data) = as_f64(obj, name, "(R, C)", interaction_err)?;
+            match shape.as_slice() {
+                [r, c] => Ok(nalgebra::DMatrix::from_row_slice(*r, *c, &data)),
+                _ => Err(InteractionError::new_err(format!(
+                    "{name}: expected a 2-D matrix, got shape {}",
+                    fmt_shape(&shape)
+                ))),
+            }
+        })(),
+    )
 }
 
 /// `(N, 2)` float64 array from points.
@@ -338,4 +399,16 @@ pub fn correspondence(
             "shift_method applies to correspondence=\"shift\" only, got correspondence={name:?}"
         ))),
     }
+}
+
+/// ``{name: obj.name}`` for the attribute `names` of a result object (its ``get_all()``).
+pub fn fields_dict<'py>(
+    obj: &Bound<'py, PyAny>,
+    names: &[&str],
+) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    let d = pyo3::types::PyDict::new(obj.py());
+    for name in names {
+        d.set_item(*name, obj.getattr(*name)?)?;
+    }
+    Ok(d)
 }

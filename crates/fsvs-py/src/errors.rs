@@ -1,7 +1,10 @@
 //! Python exceptions and the mapping of every core error kind onto them.
 //!
 //! All exceptions derive from `FsvsError`, itself a `ValueError`, so callers
-//! can catch `ValueError` generally or a specific kind.
+//! can catch `ValueError` generally or a specific kind. Every exception has an
+//! attribute `parameter`: the name of the argument (or option, field) the error
+//! is about, as the core knows it (`error.parameter()` on the core's error
+//! enums), or `None` (the class attribute) when the error names none.
 
 use fsvs_core::camera::CameraError as CoreCameraError;
 use fsvs_core::contour::ContourError as CoreContourError;
@@ -16,6 +19,7 @@ use fsvs_core::shift::ShiftError as CoreShiftError;
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::PyTypeInfo;
 
 create_exception!(
     fsvs,
@@ -111,9 +115,33 @@ create_exception!(
     "The target cannot be rendered (a point behind the camera, bad parameters)."
 );
 
+/// `err` with its `parameter` attribute set (left to the class's `None` when
+/// `parameter` is `None`).
+pub fn with_parameter(err: PyErr, parameter: Option<&str>) -> PyErr {
+    if let Some(name) = parameter {
+        Python::attach(|py| {
+            // an exception instance takes attributes; a failure leaves the class's None
+            let _ = err.value(py).setattr("parameter", name);
+        });
+    }
+    err
+}
+
+/// The exception `T` with the message `msg` and the attribute `parameter`.
+pub fn raise<T: PyTypeInfo>(msg: String, parameter: Option<&str>) -> PyErr {
+    with_parameter(PyErr::new::<T, _>(msg), parameter)
+}
+
+/// `result` with the attribute `parameter = name` on its error.
+pub fn tag<T>(name: &str, result: PyResult<T>) -> PyResult<T> {
+    result.map_err(|e| with_parameter(e, Some(name)))
+}
+
 /// Registers the exception classes on the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    // the default of every subclass: the error names no parameter
+    py.get_type::<FsvsError>().setattr("parameter", py.None())?;
     m.add("FsvsError", py.get_type::<FsvsError>())?;
     m.add("ContourError", py.get_type::<ContourError>())?;
     m.add("CameraError", py.get_type::<CameraError>())?;
@@ -144,25 +172,25 @@ pub trait ToPyErr {
 
 impl ToPyErr for CoreContourError {
     fn to_py(&self) -> PyErr {
-        ContourError::new_err(self.to_string())
+        raise::<ContourError>(self.to_string(), self.parameter())
     }
 }
 
 impl ToPyErr for CoreCameraError {
     fn to_py(&self) -> PyErr {
-        CameraError::new_err(self.to_string())
+        raise::<CameraError>(self.to_string(), self.parameter())
     }
 }
 
 impl ToPyErr for CoreGeometryError {
     fn to_py(&self) -> PyErr {
-        GeometryError::new_err(self.to_string())
+        raise::<GeometryError>(self.to_string(), self.parameter())
     }
 }
 
 impl ToPyErr for CoreMomentError {
     fn to_py(&self) -> PyErr {
-        MomentError::new_err(self.to_string())
+        raise::<MomentError>(self.to_string(), self.parameter())
     }
 }
 
@@ -170,7 +198,7 @@ impl ToPyErr for CoreShiftError {
     fn to_py(&self) -> PyErr {
         match self {
             CoreShiftError::Contour(e) => e.to_py(),
-            other => ShiftError::new_err(other.to_string()),
+            other => raise::<ShiftError>(other.to_string(), other.parameter()),
         }
     }
 }
@@ -179,7 +207,7 @@ impl ToPyErr for CoreInteractionError {
     fn to_py(&self) -> PyErr {
         match self {
             CoreInteractionError::Contour(e) => e.to_py(),
-            other => InteractionError::new_err(other.to_string()),
+            other => raise::<InteractionError>(other.to_string(), other.parameter()),
         }
     }
 }
@@ -189,7 +217,7 @@ impl ToPyErr for CoreRotationError {
         match self {
             CoreRotationError::Contour(e) => e.to_py(),
             CoreRotationError::Geometry(e) => e.to_py(),
-            other => RotationError::new_err(other.to_string()),
+            other => raise::<RotationError>(other.to_string(), other.parameter()),
         }
     }
 }
@@ -204,7 +232,7 @@ impl ToPyErr for CoreLawError {
             CoreLawError::Geometry(e) => e.to_py(),
             CoreLawError::Moment(e) => e.to_py(),
             CoreLawError::Registration(e) => e.to_py(),
-            other => LawError::new_err(other.to_string()),
+            other => raise::<LawError>(other.to_string(), other.parameter()),
         }
     }
 }
@@ -214,7 +242,7 @@ impl ToPyErr for CorePathError {
         match self {
             CorePathError::Law(e) => e.to_py(),
             CorePathError::Geometry(e) => e.to_py(),
-            other => PathError::new_err(other.to_string()),
+            other => raise::<PathError>(other.to_string(), other.parameter()),
         }
     }
 }
@@ -225,20 +253,20 @@ impl ToPyErr for CoreRegistrationError {
             CoreRegistrationError::Contour(e) => e.to_py(),
             CoreRegistrationError::Shift(e) => e.to_py(),
             CoreRegistrationError::Geometry(e) => e.to_py(),
-            other => RegistrationError::new_err(other.to_string()),
+            other => raise::<RegistrationError>(other.to_string(), other.parameter()),
         }
     }
 }
 
 impl ToPyErr for CoreImageError {
     fn to_py(&self) -> PyErr {
-        let msg = self.to_string();
+        let (msg, parameter) = (self.to_string(), self.parameter());
         match self {
-            CoreImageError::Invalid { .. } => ImageError::new_err(msg),
-            CoreImageError::NoContour(_) => NoContourError::new_err(msg),
-            CoreImageError::Ambiguous(_) => AmbiguousContourError::new_err(msg),
-            CoreImageError::BorderContact(_) => BorderContactError::new_err(msg),
-            CoreImageError::Render { .. } => RenderError::new_err(msg),
+            CoreImageError::Invalid { .. } => raise::<ImageError>(msg, parameter),
+            CoreImageError::NoContour(_) => raise::<NoContourError>(msg, parameter),
+            CoreImageError::Ambiguous(_) => raise::<AmbiguousContourError>(msg, parameter),
+            CoreImageError::BorderContact(_) => raise::<BorderContactError>(msg, parameter),
+            CoreImageError::Render { .. } => raise::<RenderError>(msg, parameter),
         }
     }
 }

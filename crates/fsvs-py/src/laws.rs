@@ -2,20 +2,47 @@
 //!
 //! Every law keeps its core workspace between calls; ``velocity`` converts the
 //! input, runs the core with the GIL released and returns the camera velocity
-//! screw ``(vx, vy, vz, wx, wy, wz)`` (m/s, rad/s, camera frame).
+//! screw ``(vx, vy, vz, wx, wy, wz)`` (m/s, rad/s, camera frame). The accessors
+//! every law shares come from [`law_pymethods`].
 
-use fsvs_core::interaction::Depths;
-use fsvs_core::laws::{self as core, InteractionMode};
+use fsvs_core::interaction::DofMask;
+use fsvs_core::laws::{
+    self as core, CorrespondenceFreeOptions, FourierOptions, InteractionMode, ServoOptions,
+};
 use fsvs_core::shift::ShiftMethod;
-use numpy::{PyArray1, PyArray2};
+use numpy::PyArray1;
 use pyo3::prelude::*;
 
-use crate::convert::{depths, points, points_to_py, vec_to_py};
-use crate::errors::{LawError, MapPyErr};
+use crate::convert::{depths, points};
+use crate::errors::{tag, LawError, MapPyErr};
 use crate::gain::{self, AdaptiveGain};
+use crate::servo::law_pymethods;
 
-fn opt_depth(d: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Depths>> {
-    d.map(|d| depths(d, "depth")).transpose()
+/// The shared servo settings of a law's (converted) Python arguments.
+pub(crate) fn servo_options(
+    gain: f64,
+    adaptive_gain: Option<PyRef<'_, AdaptiveGain>>,
+    interaction: InteractionMode,
+    dof: DofMask,
+    rcond: f64,
+) -> ServoOptions {
+    ServoOptions {
+        gain,
+        adaptive: gain::schedule(adaptive_gain),
+        interaction,
+        dof,
+        rcond,
+    }
+}
+
+/// A shift method by name (an error names ``shift_method``).
+pub(crate) fn shift_method(name: &str) -> PyResult<ShiftMethod> {
+    tag("shift_method", name.parse::<ShiftMethod>().py_err())
+}
+
+/// An interaction mode by name (an error names ``interaction``).
+pub(crate) fn interaction(name: &str) -> PyResult<InteractionMode> {
+    name.parse::<InteractionMode>().py_err()
 }
 
 /// Classic point IBVS: ``e = s - s*``, ``v = -gain * pinv(L) @ e``.
@@ -32,8 +59,12 @@ pub struct Ibvs {
     inner: core::Ibvs,
 }
 
-#[pymethods]
-impl Ibvs {
+law_pymethods! {
+    Ibvs,
+    velocity_depth = "Velocity screw ``(6,)`` for the current points ``(N, 2)`` (same order as desired);\n``depth``: current depths (metres) for ``current``/``mean`` interaction.",
+    n_points = "Number of points N.",
+    error_rms = "RMS point error of the last call (normalized units).";
+
     #[new]
     #[pyo3(signature = (desired, depth, gain = 0.5, interaction = "desired", dof = None, rcond = 1e-6, adaptive_gain = None))]
     #[allow(clippy::too_many_arguments)]
@@ -46,68 +77,20 @@ impl Ibvs {
         rcond: f64,
         adaptive_gain: Option<PyRef<'_, AdaptiveGain>>,
     ) -> PyResult<Self> {
-        let mode: InteractionMode = interaction.parse().py_err()?;
+        let mode = self::interaction(interaction)?;
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let mask = crate::convert::dof_list(dof)?;
-        let mut inner = core::Ibvs::new(&d, z, gain, mode, mask, rcond).py_err()?;
-        inner.set_adaptive_gain(gain::schedule(adaptive_gain));
-        Ok(Self { inner })
+        let opts = servo_options(gain, adaptive_gain, mode, mask, rcond);
+        Ok(Self {
+            inner: core::Ibvs::new(&d, z, opts).py_err()?,
+        })
     }
 
-    /// Velocity screw ``(6,)`` for the current points ``(N, 2)`` (same order as desired);
-    /// ``depth``: current depths (metres) for ``current``/``mean`` interaction.
-    #[pyo3(signature = (current, depth = None))]
-    fn velocity<'py>(
-        &mut self,
-        py: Python<'py>,
-        current: &Bound<'py, PyAny>,
-        depth: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let c = points(current, "current")?;
-        let z = opt_depth(depth)?;
-        let inner = &mut self.inner;
-        let v = py.detach(|| inner.velocity(&c, z.as_ref())).py_err()?;
-        Ok(vec_to_py(py, &v))
-    }
-
-    /// Gain lambda (1/s).
-    #[getter]
-    fn get_gain(&self) -> f64 {
-        self.inner.gain()
-    }
-    #[setter]
-    fn set_gain(&mut self, g: f64) -> PyResult<()> {
-        self.inner.set_gain(g).py_err()
-    }
-    /// The adaptive gain schedule (``None``: the constant ``gain``).
-    #[getter]
-    fn get_adaptive_gain(&self) -> Option<AdaptiveGain> {
-        gain::to_py(self.inner.adaptive_gain())
-    }
-    #[setter]
-    fn set_adaptive_gain(&mut self, g: Option<PyRef<'_, AdaptiveGain>>) {
-        self.inner.set_adaptive_gain(gain::schedule(g));
-    }
-    /// The gain lambda used by the last ``velocity`` call (1/s).
-    #[getter]
-    fn applied_gain(&self) -> f64 {
-        self.inner.applied_gain()
-    }
-    /// Number of points N.
-    #[getter]
-    fn n_points(&self) -> usize {
-        self.inner.len()
-    }
     /// Last error ``s - s*`` ``(2N,)``, interleaved x0, y0, x1, ...
     #[getter]
     fn error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_to_py(py, self.inner.error().as_slice())
-    }
-    /// RMS point error of the last call (normalized units).
-    #[getter]
-    fn error_rms(&self) -> f64 {
-        self.inner.error_rms()
+        crate::convert::vec_to_py(py, self.inner.error().as_slice())
     }
 }
 
@@ -122,8 +105,12 @@ pub struct FourierIbvs {
     inner: core::FourierIbvs,
 }
 
-#[pymethods]
-impl FourierIbvs {
+law_pymethods! {
+    FourierIbvs,
+    velocity_depth = "Velocity screw ``(6,)`` for the current points ``(N, 2)``.",
+    n_points = "Number of points N.",
+    error_rms = "RMS point error of the last call.";
+
     #[new]
     #[pyo3(signature = (desired, depth, gain = 0.5, frequencies = None, weights = None, interaction = "desired", dof = None, rcond = 1e-6, adaptive_gain = None))]
     #[allow(clippy::too_many_arguments)]
@@ -138,7 +125,7 @@ impl FourierIbvs {
         rcond: f64,
         adaptive_gain: Option<PyRef<'_, AdaptiveGain>>,
     ) -> PyResult<Self> {
-        let mode: InteractionMode = interaction.parse().py_err()?;
+        let mode = self::interaction(interaction)?;
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let w = weights
@@ -146,26 +133,14 @@ impl FourierIbvs {
             .transpose()?;
         let mask = crate::convert::dof_list(dof)?;
         let frequencies = crate::convert::opt_count(frequencies, "frequencies", LawError::new_err)?;
-        let mut inner =
-            core::FourierIbvs::new(&d, z, gain, frequencies, w.as_deref(), mode, mask, rcond)
-                .py_err()?;
-        inner.set_adaptive_gain(gain::schedule(adaptive_gain));
-        Ok(Self { inner })
-    }
-
-    /// Velocity screw ``(6,)`` for the current points ``(N, 2)``.
-    #[pyo3(signature = (current, depth = None))]
-    fn velocity<'py>(
-        &mut self,
-        py: Python<'py>,
-        current: &Bound<'py, PyAny>,
-        depth: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let c = points(current, "current")?;
-        let z = opt_depth(depth)?;
-        let inner = &mut self.inner;
-        let v = py.detach(|| inner.velocity(&c, z.as_ref())).py_err()?;
-        Ok(vec_to_py(py, &v))
+        let opts = FourierOptions {
+            servo: servo_options(gain, adaptive_gain, mode, mask, rcond),
+            frequencies,
+            weights: w,
+        };
+        Ok(Self {
+            inner: core::FourierIbvs::new(&d, z, opts).py_err()?,
+        })
     }
 
     /// Replaces the weights (K or 2K finite values; None = all ones).
@@ -182,39 +157,6 @@ impl FourierIbvs {
     fn selected_frequencies<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
         PyArray1::from_vec(py, self.inner.selected_frequencies())
     }
-    /// Gain lambda (1/s).
-    #[getter]
-    fn get_gain(&self) -> f64 {
-        self.inner.gain()
-    }
-    #[setter]
-    fn set_gain(&mut self, g: f64) -> PyResult<()> {
-        self.inner.set_gain(g).py_err()
-    }
-    /// The adaptive gain schedule (``None``: the constant ``gain``).
-    #[getter]
-    fn get_adaptive_gain(&self) -> Option<AdaptiveGain> {
-        gain::to_py(self.inner.adaptive_gain())
-    }
-    #[setter]
-    fn set_adaptive_gain(&mut self, g: Option<PyRef<'_, AdaptiveGain>>) {
-        self.inner.set_adaptive_gain(gain::schedule(g));
-    }
-    /// The gain lambda used by the last ``velocity`` call (1/s).
-    #[getter]
-    fn applied_gain(&self) -> f64 {
-        self.inner.applied_gain()
-    }
-    /// Number of points N.
-    #[getter]
-    fn n_points(&self) -> usize {
-        self.inner.len()
-    }
-    /// RMS point error of the last call.
-    #[getter]
-    fn error_rms(&self) -> f64 {
-        self.inner.error_rms()
-    }
 }
 
 /// Correspondence-free IBVS (paper Algorithm 1): every call estimates the cyclic shift
@@ -228,8 +170,13 @@ pub struct CorrespondenceFreeIbvs {
     inner: core::CorrespondenceFreeIbvs,
 }
 
-#[pymethods]
-impl CorrespondenceFreeIbvs {
+law_pymethods! {
+    CorrespondenceFreeIbvs,
+    velocity_depth = "Velocity screw ``(6,)`` for the current contour ``(M, 2)``.",
+    n_points = "Number of points N of the desired contour.",
+    error_rms = "RMS point error of the last call after alignment.",
+    shift_search = "Integer shift of the last call (``desired[m] <-> current[(m + shift) % N]``), -1 before.";
+
     #[new]
     #[pyo3(signature = (desired, depth, gain = 0.5, shift_method = "affine", interaction = "desired", dof = None, subsample = false, rcond = 1e-6, adaptive_gain = None))]
     #[allow(clippy::too_many_arguments)]
@@ -244,86 +191,18 @@ impl CorrespondenceFreeIbvs {
         rcond: f64,
         adaptive_gain: Option<PyRef<'_, AdaptiveGain>>,
     ) -> PyResult<Self> {
-        let mode: InteractionMode = interaction.parse().py_err()?;
-        let m: ShiftMethod = shift_method.parse().py_err()?;
+        let mode = self::interaction(interaction)?;
+        let m = self::shift_method(shift_method)?;
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let mask = crate::convert::dof_list(dof)?;
-        let mut inner =
-            core::CorrespondenceFreeIbvs::new(&d, z, gain, m, mode, mask, subsample, rcond)
-                .py_err()?;
-        inner
-            .ibvs_mut()
-            .set_adaptive_gain(gain::schedule(adaptive_gain));
-        Ok(Self { inner })
-    }
-
-    /// Velocity screw ``(6,)`` for the current contour ``(M, 2)``.
-    #[pyo3(signature = (current, depth = None))]
-    fn velocity<'py>(
-        &mut self,
-        py: Python<'py>,
-        current: &Bound<'py, PyAny>,
-        depth: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let c = points(current, "current")?;
-        let z = opt_depth(depth)?;
-        let inner = &mut self.inner;
-        let v = py.detach(|| inner.velocity(&c, z.as_ref())).py_err()?;
-        Ok(vec_to_py(py, &v))
-    }
-
-    /// Integer shift of the last call (``desired[m] <-> current[(m + shift) % N]``), -1 before.
-    #[getter]
-    fn shift(&self) -> i64 {
-        self.inner.last_shift().map_or(-1, |e| e.shift as i64)
-    }
-    /// Sub-sample shift of the last call (NaN before the first call).
-    #[getter]
-    fn offset(&self) -> f64 {
-        self.inner.last_shift().map_or(f64::NAN, |e| e.offset)
-    }
-    /// Score in [0, 1] of the last shift (NaN before the first call).
-    #[getter]
-    fn score(&self) -> f64 {
-        self.inner.last_shift().map_or(f64::NAN, |e| e.score)
-    }
-    /// The aligned current contour of the last call ``(N, 2)``.
-    #[getter]
-    fn aligned<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        points_to_py(py, self.inner.aligned())
-    }
-    /// Gain lambda (1/s).
-    #[getter]
-    fn get_gain(&self) -> f64 {
-        self.inner.ibvs().gain()
-    }
-    #[setter]
-    fn set_gain(&mut self, g: f64) -> PyResult<()> {
-        self.inner.ibvs_mut().set_gain(g).py_err()
-    }
-    /// The adaptive gain schedule (``None``: the constant ``gain``).
-    #[getter]
-    fn get_adaptive_gain(&self) -> Option<AdaptiveGain> {
-        gain::to_py(self.inner.ibvs().adaptive_gain())
-    }
-    #[setter]
-    fn set_adaptive_gain(&mut self, g: Option<PyRef<'_, AdaptiveGain>>) {
-        self.inner.ibvs_mut().set_adaptive_gain(gain::schedule(g));
-    }
-    /// The gain lambda used by the last ``velocity`` call (1/s).
-    #[getter]
-    fn applied_gain(&self) -> f64 {
-        self.inner.ibvs().applied_gain()
-    }
-    /// Number of points N of the desired contour.
-    #[getter]
-    fn n_points(&self) -> usize {
-        self.inner.ibvs().len()
-    }
-    /// RMS point error of the last call after alignment.
-    #[getter]
-    fn error_rms(&self) -> f64 {
-        self.inner.ibvs().error_rms()
+        let opts = CorrespondenceFreeOptions {
+            servo: servo_options(gain, adaptive_gain, mode, mask, rcond),
+            shift_method: m,
+            subsample,
+        };
+        Ok(Self {
+            inner: core::CorrespondenceFreeIbvs::new(&d, z, opts).py_err()?,
+        })
     }
 }

@@ -22,6 +22,7 @@ mod pbvs;
 mod registration;
 mod render;
 mod rotation;
+mod servo;
 mod shift;
 mod straight_line;
 

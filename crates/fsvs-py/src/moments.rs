@@ -1,12 +1,13 @@
 //! Bindings: image moments, the Tahri–Chaumette features and the moment law.
 
-use fsvs_core::laws::{self as core, InteractionMode};
+use fsvs_core::laws::{self as core, MomentsOptions};
 use fsvs_core::moments::{self as cm, Plane};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
 use crate::convert::{matrix_to_py, points, vec_to_py};
-use crate::errors::{MapPyErr, MomentError};
+use crate::errors::{tag, MapPyErr, MomentError};
+use crate::servo::law_pymethods;
 
 fn plane(p: Option<(f64, f64, f64)>) -> Option<Plane> {
     p.map(|(a, b, c)| Plane { a, b, c })
@@ -14,6 +15,10 @@ fn plane(p: Option<(f64, f64, f64)>) -> Option<Plane> {
 
 /// Invariant names → indices into `INVARIANT_NAMES`.
 fn invariant_pair(names: Option<(String, String)>) -> PyResult<Option<[usize; 2]>> {
+    tag("invariants", invariant_indices(names))
+}
+
+fn invariant_indices(names: Option<(String, String)>) -> PyResult<Option<[usize; 2]>> {
     let Some((a, b)) = names else {
         return Ok(None);
     };
@@ -134,8 +139,10 @@ pub struct MomentsServo {
     inner: core::MomentsServo,
 }
 
-#[pymethods]
-impl MomentsServo {
+law_pymethods! {
+    MomentsServo,
+    error_rms = "RMS of the feature error of the last call (mixed units: m and rad; for display).";
+
     #[new]
     #[pyo3(signature = (desired, depth, gain = 0.5, interaction = "desired", dof = None, desired_plane = None, invariants = None, rcond = 1e-6))]
     #[allow(clippy::too_many_arguments)]
@@ -149,22 +156,17 @@ impl MomentsServo {
         invariants: Option<(String, String)>,
         rcond: f64,
     ) -> PyResult<Self> {
-        let mode: InteractionMode = interaction.parse().py_err()?;
+        let mode = crate::laws::interaction(interaction)?;
         let d = points(desired, "desired")?;
         let mask = crate::convert::dof_list(dof)?;
         let pair = invariant_pair(invariants)?;
+        let opts = MomentsOptions {
+            servo: crate::laws::servo_options(gain, None, mode, mask, rcond),
+            desired_plane: plane(desired_plane),
+            invariants: pair,
+        };
         Ok(Self {
-            inner: core::MomentsServo::new(
-                &d,
-                depth,
-                plane(desired_plane),
-                pair,
-                gain,
-                mode,
-                mask,
-                rcond,
-            )
-            .py_err()?,
+            inner: core::MomentsServo::new(&d, depth, opts).py_err()?,
         })
     }
 
@@ -192,8 +194,7 @@ impl MomentsServo {
         let c = points(current, "current")?;
         let pl = self::plane(plane);
         let inner = &mut self.inner;
-        let v = py.detach(|| inner.velocity(&c, pl.as_ref())).py_err()?;
-        Ok(vec_to_py(py, &v))
+        crate::servo::twist(py, || inner.velocity(&c, pl.as_ref()))
     }
 
     /// Desired features ``s*`` ``(6,)``.
@@ -218,20 +219,5 @@ impl MomentsServo {
     #[getter]
     fn desired_interaction<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         matrix_to_py(py, &self.inner.desired().interaction)
-    }
-    /// Gain lambda (1/s).
-    #[getter]
-    fn get_gain(&self) -> f64 {
-        self.inner.gain()
-    }
-    #[setter]
-    fn set_gain(&mut self, g: f64) -> PyResult<()> {
-        self.inner.set_gain(g).py_err()
-    }
-    /// RMS of the feature error of the last call (mixed units: m and rad; for display).
-    #[getter]
-    fn error_rms(&self) -> f64 {
-        let e = self.inner.error();
-        (e.iter().map(|x| x * x).sum::<f64>() / 6.0).sqrt()
     }
 }

@@ -1,13 +1,12 @@
 //! Bindings: correspondence-free IBVS on the normal error of a contour.
 
-use fsvs_core::interaction::Depths;
-use fsvs_core::laws::{self as core, InteractionMode};
-use fsvs_core::shift::ShiftMethod;
+use fsvs_core::laws::{self as core, NormalOptions};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
 use crate::convert::{depths, points_to_py, vec_to_py};
 use crate::errors::MapPyErr;
+use crate::servo::law_pymethods;
 
 /// Unit normals ``(N, 2)`` of a closed contour ``(N, 2)``: central differences
 /// ``p[i+1] - p[i-1]`` rotated by -90 degrees (outwards for the canonical orientation).
@@ -33,8 +32,13 @@ pub struct NormalContourIbvs {
     inner: core::NormalContourIbvs,
 }
 
-#[pymethods]
-impl NormalContourIbvs {
+law_pymethods! {
+    NormalContourIbvs,
+    velocity_depth = "Velocity screw ``(6,)`` for the current contour ``(M, 2)``; ``depth``: current depths\n(metres, scalar or per point in the current listing) for ``current``/``mean``.",
+    n_points = "Number of points N.",
+    error_rms = "RMS of the normal error of the last call.",
+    shift_search = "Integer shift of the last call, -1 before.";
+
     #[new]
     #[pyo3(signature = (desired, depth, gain = 0.5, shift_method = "affine", interaction = "desired", dof = None, rcond = 1e-6))]
     #[allow(clippy::too_many_arguments)]
@@ -47,52 +51,20 @@ impl NormalContourIbvs {
         dof: Option<&Bound<'_, PyAny>>,
         rcond: f64,
     ) -> PyResult<Self> {
-        let mode: InteractionMode = interaction.parse().py_err()?;
-        let m: ShiftMethod = shift_method.parse().py_err()?;
+        let mode = crate::laws::interaction(interaction)?;
+        let m = crate::laws::shift_method(shift_method)?;
         let d = crate::convert::points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let mask = crate::convert::dof_list(dof)?;
+        let opts = NormalOptions {
+            servo: crate::laws::servo_options(gain, None, mode, mask, rcond),
+            shift_method: m,
+        };
         Ok(Self {
-            inner: core::NormalContourIbvs::new(&d, z, gain, m, mode, mask, rcond).py_err()?,
+            inner: core::NormalContourIbvs::new(&d, z, opts).py_err()?,
         })
     }
 
-    /// Velocity screw ``(6,)`` for the current contour ``(M, 2)``; ``depth``: current depths
-    /// (metres, scalar or per point in the current listing) for ``current``/``mean``.
-    #[pyo3(signature = (current, depth = None))]
-    fn velocity<'py>(
-        &mut self,
-        py: Python<'py>,
-        current: &Bound<'py, PyAny>,
-        depth: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let c = crate::convert::points(current, "current")?;
-        let z: Option<Depths> = depth.map(|d| depths(d, "depth")).transpose()?;
-        let inner = &mut self.inner;
-        let v = py.detach(|| inner.velocity(&c, z.as_ref())).py_err()?;
-        Ok(vec_to_py(py, &v))
-    }
-
-    /// Integer shift of the last call, -1 before.
-    #[getter]
-    fn shift(&self) -> i64 {
-        self.inner.last_shift().map_or(-1, |e| e.shift as i64)
-    }
-    /// Sub-sample shift of the last call (NaN before).
-    #[getter]
-    fn offset(&self) -> f64 {
-        self.inner.last_shift().map_or(f64::NAN, |e| e.offset)
-    }
-    /// Score of the last shift (NaN before).
-    #[getter]
-    fn score(&self) -> f64 {
-        self.inner.last_shift().map_or(f64::NAN, |e| e.score)
-    }
-    /// The aligned current contour of the last call ``(N, 2)``.
-    #[getter]
-    fn aligned<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        points_to_py(py, self.inner.aligned())
-    }
     /// Unit normals of the desired contour ``(N, 2)``.
     #[getter]
     fn normals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -102,24 +74,5 @@ impl NormalContourIbvs {
     #[getter]
     fn error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec_to_py(py, self.inner.error().as_slice())
-    }
-    /// RMS of the normal error of the last call.
-    #[getter]
-    fn error_rms(&self) -> f64 {
-        self.inner.error_rms()
-    }
-    /// Gain lambda (1/s).
-    #[getter]
-    fn get_gain(&self) -> f64 {
-        self.inner.gain()
-    }
-    #[setter]
-    fn set_gain(&mut self, g: f64) -> PyResult<()> {
-        self.inner.set_gain(g).py_err()
-    }
-    /// Number of points N.
-    #[getter]
-    fn n_points(&self) -> usize {
-        self.inner.len()
     }
 }

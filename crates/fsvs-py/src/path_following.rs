@@ -1,11 +1,12 @@
 //! Bindings: path following with weighted Fourier errors.
 
-use fsvs_core::laws::{self as core, PathOptions};
+use fsvs_core::laws::{self as core, PathOptions, ServoOptions};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
 use crate::convert::{depths, matrix4, matrix_to_py, points, poses, vec_to_py};
-use crate::errors::{MapPyErr, PathError};
+use crate::errors::{raise, MapPyErr, PathError};
+use crate::servo::law_pymethods;
 
 /// Path following (paper Algorithm 3): the weighted Fourier law with one weight per real
 /// coefficient of the Fourier error (2N weights), chosen each step as
@@ -27,8 +28,12 @@ pub struct PathFollowingServo {
     inner: core::PathFollowingServo,
 }
 
-#[pymethods]
-impl PathFollowingServo {
+law_pymethods! {
+    PathFollowingServo,
+    n_points = "Number of points N.",
+    error_rms = "RMS point error of the last call.",
+    alignment = "The last shift of the alignment (0 with ``correspondence=\"given\"``).";
+
     #[new]
     #[pyo3(signature = (desired, depth, waypoints, gain = 0.5, reach_tolerance_m = 0.005, reach_tolerance_deg = 1.0, regularization = 1e-8, weight_bounds = None, rcond = 1e-6, correspondence = None, model = None))]
     #[allow(clippy::too_many_arguments)]
@@ -49,17 +54,23 @@ impl PathFollowingServo {
         let z = depths(depth, "depth")?;
         let w = poses(waypoints, "waypoints")?;
         if !reach_tolerance_deg.is_finite() || reach_tolerance_deg <= 0.0 {
-            return Err(PathError::new_err(format!(
-                "reach_tolerance_deg must be a positive finite number, got {reach_tolerance_deg}"
-            )));
+            return Err(raise::<PathError>(
+                format!(
+                    "reach_tolerance_deg must be a positive finite number, got {reach_tolerance_deg}"
+                ),
+                Some("reach_tolerance_deg"),
+            ));
         }
         let opts = PathOptions {
-            gain,
+            servo: ServoOptions {
+                gain,
+                rcond,
+                ..ServoOptions::default()
+            },
             reach_tolerance_m,
             reach_tolerance_rad: reach_tolerance_deg.to_radians(),
             regularization,
             weight_bounds,
-            rcond,
             correspondence: crate::convert::correspondence(correspondence, None)?,
         };
         let mut inner = core::PathFollowingServo::new(&d, z, &w, opts).py_err()?;
@@ -85,8 +96,7 @@ impl PathFollowingServo {
         let c = points(current, "current")?;
         let m = cdMc.map(|m| matrix4(m, "cdMc")).transpose()?;
         let inner = &mut self.inner;
-        let v = py.detach(|| inner.velocity(&c, m.as_ref())).py_err()?;
-        Ok(vec_to_py(py, &v))
+        crate::servo::twist(py, || inner.velocity(&c, m.as_ref()))
     }
 
     /// The camera pose ``cdMc`` ``(4, 4)`` used by the last :meth:`velocity` call (given or
@@ -94,16 +104,6 @@ impl PathFollowingServo {
     #[getter]
     fn pose<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         matrix_to_py(py, self.inner.pose())
-    }
-    /// The last shift of the alignment (0 with ``correspondence="given"``).
-    #[getter]
-    fn shift(&self) -> usize {
-        self.inner.shift()
-    }
-    /// The correspondence in use: ``"registration"``, ``"shift"`` or ``"given"``.
-    #[getter]
-    fn correspondence(&self) -> &'static str {
-        self.inner.correspondence().name()
     }
     /// The target plane in the desired frame ``(nx, ny, nz, d)`` fitted to the desired
     /// points at their depths (unit normal, metres).
@@ -158,24 +158,5 @@ impl PathFollowingServo {
     #[getter]
     fn bound_active(&self) -> bool {
         self.inner.bound_active()
-    }
-    /// Gain lambda (1/s).
-    #[getter]
-    fn get_gain(&self) -> f64 {
-        self.inner.gain()
-    }
-    #[setter]
-    fn set_gain(&mut self, g: f64) -> PyResult<()> {
-        self.inner.set_gain(g).py_err()
-    }
-    /// Number of points N.
-    #[getter]
-    fn n_points(&self) -> usize {
-        self.inner.len()
-    }
-    /// RMS point error of the last call.
-    #[getter]
-    fn error_rms(&self) -> f64 {
-        self.inner.error_rms()
     }
 }

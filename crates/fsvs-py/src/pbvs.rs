@@ -1,12 +1,13 @@
 //! Bindings: position-based visual servoing.
 
-use fsvs_core::laws as core;
+use fsvs_core::laws::{self as core, PbvsOptions, ServoOptions};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
-use crate::convert::{matrix4, matrix_to_py, points, vec_to_py};
+use crate::convert::{matrix4, matrix_to_py, points};
 use crate::errors::MapPyErr;
+use crate::servo::law_pymethods;
 
 /// Position-based servoing on ``e = (c*t_c, thetau(c*R_c))``: ``v = -gain * R^T t``,
 /// ``w = -gain * thetau`` with ``(R, t)`` the current camera pose in the desired
@@ -23,8 +24,9 @@ pub struct Pbvs {
     inner: core::Pbvs,
 }
 
-#[pymethods]
-impl Pbvs {
+law_pymethods! {
+    Pbvs;
+
     #[new]
     #[pyo3(signature = (gain = 0.5, dof = None, plane = None, desired = None, correspondence = None))]
     fn new(
@@ -42,7 +44,15 @@ impl Pbvs {
             }
             None => None,
         };
-        let mut inner = core::Pbvs::new(gain, mask, pl).py_err()?;
+        let mut inner = core::Pbvs::new(PbvsOptions {
+            servo: ServoOptions {
+                gain,
+                dof: mask,
+                ..ServoOptions::default()
+            },
+            plane: pl,
+        })
+        .py_err()?;
         let mode = crate::convert::correspondence(correspondence, None)?;
         if let Some(d) = desired {
             inner
@@ -61,8 +71,7 @@ impl Pbvs {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let m = matrix4(cdMc, "cdMc")?;
         let inner = &mut self.inner;
-        let v = py.detach(|| inner.velocity(&m)).py_err()?;
-        Ok(vec_to_py(py, &v))
+        crate::servo::twist(py, || inner.velocity(&m))
     }
 
     /// Velocity screw ``(6,)`` with the pose from the homography between the
@@ -76,8 +85,7 @@ impl Pbvs {
         let c = points(current, "current")?;
         let d = points(desired, "desired")?;
         let inner = &mut self.inner;
-        let v = py.detach(|| inner.velocity_from_points(&c, &d)).py_err()?;
-        Ok(vec_to_py(py, &v))
+        crate::servo::twist(py, || inner.velocity_from_points(&c, &d))
     }
 
     /// Velocity screw ``(6,)`` with the pose from the current contour ``(M, 2)`` alone:
@@ -89,8 +97,7 @@ impl Pbvs {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = points(current, "current")?;
         let inner = &mut self.inner;
-        let v = py.detach(|| inner.velocity_from_contour(&c)).py_err()?;
-        Ok(vec_to_py(py, &v))
+        crate::servo::twist(py, || inner.velocity_from_contour(&c))
     }
 
     /// The last shift of the contour alignment (0 before :meth:`velocity_from_contour`).
@@ -103,14 +110,5 @@ impl Pbvs {
     #[getter]
     fn pose<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         matrix_to_py(py, self.inner.pose())
-    }
-    /// Gain lambda (1/s).
-    #[getter]
-    fn get_gain(&self) -> f64 {
-        self.inner.gain()
-    }
-    #[setter]
-    fn set_gain(&mut self, g: f64) -> PyResult<()> {
-        self.inner.set_gain(g).py_err()
     }
 }

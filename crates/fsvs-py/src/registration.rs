@@ -58,6 +58,25 @@ pub struct Registration {
 
 #[pymethods]
 impl Registration {
+    /// All the fields as a dict ``{name: value}`` (arrays as numpy arrays).
+    fn get_all<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        crate::convert::fields_dict(
+            slf.as_any(),
+            &[
+                "shift",
+                "offset",
+                "rms",
+                "iterations",
+                "ties",
+                "candidates",
+                "rotation_deg",
+                "reversed",
+                "tracked",
+                "homography",
+            ],
+        )
+    }
+
     /// The homography ``(3, 3)``.
     #[getter]
     fn homography<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {

@@ -20,6 +20,21 @@ pub struct RotationEstimate {
 
 #[pymethods]
 impl RotationEstimate {
+    /// All the fields as a dict ``{name: value}`` (arrays as numpy arrays).
+    fn get_all<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        crate::convert::fields_dict(
+            slf.as_any(),
+            &[
+                "matrix",
+                "angles_deg",
+                "iterations",
+                "converged",
+                "scale",
+                "history_deg",
+            ],
+        )
+    }
+
     /// ``dRc`` (3, 3).
     #[getter]
     fn matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {

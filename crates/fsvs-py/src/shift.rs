@@ -33,6 +33,14 @@ pub struct ShiftEstimate {
 
 #[pymethods]
 impl ShiftEstimate {
+    /// All the fields as a dict ``{name: value}`` (arrays as numpy arrays).
+    fn get_all<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        crate::convert::fields_dict(
+            slf.as_any(),
+            &["shift", "offset", "score", "rotation_deg", "ties", "method"],
+        )
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "ShiftEstimate(shift={}, offset={:.4}, score={:.6}, rotation_deg={:.3}, ties={}, \

@@ -1,11 +1,12 @@
 //! Bindings: the straight-line (decoupled) servo.
 
-use fsvs_core::laws::{self as core, RotationSource};
+use fsvs_core::laws::{self as core, RotationSource, ServoOptions, StraightLineOptions};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
 use crate::convert::{depths, matrix_to_py, points, vec_to_py};
 use crate::errors::{LawError, MapPyErr};
+use crate::servo::law_pymethods;
 
 /// Straight Cartesian paths by decoupling rotation and translation (paper §3.2).
 ///
@@ -31,8 +32,12 @@ pub struct StraightLineServo {
     inner: core::StraightLineServo,
 }
 
-#[pymethods]
-impl StraightLineServo {
+law_pymethods! {
+    StraightLineServo,
+    n_points = "Number of points N.",
+    error_rms = "RMS point error of the last call.",
+    alignment = "The last shift of the alignment (0 with ``correspondence=\"given\"``).";
+
     #[new]
     #[pyo3(signature = (desired, depth, gain = 0.5, rotation_gain = None, dof = None, estimator = "auto", shift_method = None, frequencies = None, correspondence = None, model = None))]
     #[allow(clippy::too_many_arguments)]
@@ -54,9 +59,19 @@ impl StraightLineServo {
         let source = RotationSource::parse(estimator, &mask).py_err()?;
         let frequencies = crate::convert::opt_count(frequencies, "frequencies", LawError::new_err)?;
         let sm = crate::convert::correspondence(correspondence, shift_method)?;
-        let mut inner =
-            core::StraightLineServo::new(&d, z, gain, rotation_gain, mask, source, sm, frequencies)
-                .py_err()?;
+        let defaults = StraightLineOptions::default();
+        let opts = StraightLineOptions {
+            servo: ServoOptions {
+                gain,
+                dof: mask,
+                ..defaults.servo
+            },
+            rotation_gain,
+            source,
+            correspondence: sm,
+            frequencies,
+        };
+        let mut inner = core::StraightLineServo::new(&d, z, opts).py_err()?;
         if let Some(m) = model {
             inner
                 .set_registration_model(&points(m, "model")?)
@@ -74,8 +89,7 @@ impl StraightLineServo {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = points(current, "current")?;
         let inner = &mut self.inner;
-        let v = py.detach(|| inner.velocity(&c)).py_err()?;
-        Ok(vec_to_py(py, &v))
+        crate::servo::twist(py, || inner.velocity(&c))
     }
 
     /// The last rotation estimate ``dRc`` (3, 3).
@@ -88,16 +102,6 @@ impl StraightLineServo {
     fn angles_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let w = fsvs_core::geometry::so3_log(self.inner.rotation()) * 180.0 / std::f64::consts::PI;
         vec_to_py(py, w.as_slice())
-    }
-    /// The last estimated shift (0 when correspondences are given).
-    #[getter]
-    fn shift(&self) -> usize {
-        self.inner.shift()
-    }
-    /// The correspondence in use: ``"registration"``, ``"shift"`` or ``"given"``.
-    #[getter]
-    fn correspondence(&self) -> &'static str {
-        self.inner.correspondence().name()
     }
     /// The last aligned current contour ``(N, 2)`` (in the order of ``desired``).
     #[getter]
@@ -112,15 +116,6 @@ impl StraightLineServo {
             RotationSource::Homography => "homography",
         }
     }
-    /// Translation gain (1/s).
-    #[getter]
-    fn get_gain(&self) -> f64 {
-        self.inner.gain()
-    }
-    #[setter]
-    fn set_gain(&mut self, g: f64) -> PyResult<()> {
-        self.inner.set_gain(g).py_err()
-    }
     /// Rotation gain (1/s).
     #[getter]
     fn get_rotation_gain(&self) -> f64 {
@@ -129,15 +124,5 @@ impl StraightLineServo {
     #[setter]
     fn set_rotation_gain(&mut self, g: f64) -> PyResult<()> {
         self.inner.set_rotation_gain(g).py_err()
-    }
-    /// Number of points N.
-    #[getter]
-    fn n_points(&self) -> usize {
-        self.inner.len()
-    }
-    /// RMS point error of the last call.
-    #[getter]
-    fn error_rms(&self) -> f64 {
-        self.inner.error_rms()
     }
 }

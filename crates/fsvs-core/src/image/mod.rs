@@ -199,3 +199,13 @@ impl<'a, T: Sample> ImageView<'a, T> {
             || (0..self.height).all(|y| self.row(y).iter().all(|v| v.to_f32().is_finite()))
     }
 }
+
+impl ImageError {
+    /// The argument the error is about (`None` for a contour that was not found).
+    pub fn parameter(&self) -> Option<&'static str> {
+        match self {
+            Self::Invalid { name, .. } | Self::Render { name, .. } => Some(name),
+            Self::NoContour(_) | Self::Ambiguous(_) | Self::BorderContact(_) => None,
+        }
+    }
+}

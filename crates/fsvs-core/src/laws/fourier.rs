@@ -17,41 +17,39 @@
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
-use super::{
-    check_twist, masked_lstsq, masked_pinv, AdaptiveGain, Gain, InteractionMode, LawError,
-};
+use super::servo::servo_law;
+use super::{check_twist, InteractionMode, LawError, Servo, ServoOptions};
 use crate::contour::{check_points, check_same_length};
-use crate::descriptors::{signed_frequency, to_complex, FftPair};
-use crate::interaction::{check_rcond, point_rows, Depths, DofMask};
+use crate::descriptors::{lowest_frequencies, signed_frequency, to_complex, FftPair};
+use crate::interaction::{point_rows, Depths};
 use crate::{Point2, Twist};
 
-/// DFT indices of the `k` lowest |signed frequency| of length `n`, ordered `0, 1, −1, 2, −2, …`.
-pub fn lowest_frequencies(n: usize, k: usize) -> Vec<usize> {
-    let mut idx: Vec<usize> = (0..n).collect();
-    idx.sort_by_key(|&i| {
-        let s = signed_frequency(i, n);
-        (s.unsigned_abs(), s < 0)
-    });
-    idx.truncate(k.min(n));
-    idx
+/// Settings of [`FourierIbvs`] (`FourierOptions { frequencies: Some(16), ..Default::default() }`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FourierOptions {
+    /// Gain, interaction, DOF mask and rcond.
+    pub servo: ServoOptions,
+    /// Keep the `K` lowest |k| (`None`: all `N`).
+    pub frequencies: Option<usize>,
+    /// `K` (per frequency) or `2K` (per real coefficient) finite weights (`None`: 1).
+    pub weights: Option<Vec<f64>>,
 }
 
 /// Fourier IBVS with frequency selection and per-frequency weights.
+///
+/// Shapes: `N` points, `K` selected frequencies, `e_F` and `W` of length `2K`,
+/// `J_F` of shape `2K × 6`, `J_F⁺` of shape `6 × 2K`. The adaptive gain's error
+/// size is [`error_rms`](Self::error_rms).
 #[derive(Debug, Clone)]
 pub struct FourierIbvs {
     n: usize,
     desired: Vec<Point2>,
     desired_depth: Depths,
-    gain: Gain,
-    mode: InteractionMode,
-    dof: DofMask,
-    rcond: f64,
+    pub(super) servo: Servo,
     freq: Vec<usize>,
     weights: Vec<f64>,
     fft: FftPair,
     desired_spec: Vec<Complex64>,
-    j_desired: DMatrix<f64>,
-    pinv_desired: Option<DMatrix<f64>>,
     j_work: DMatrix<f64>,
     cols: Vec<Complex64>,
     spec: Vec<Complex64>,
@@ -63,24 +61,13 @@ pub struct FourierIbvs {
 impl FourierIbvs {
     /// A law servoing to `desired` at depths `depth` with the `frequencies`
     /// lowest |k| (None = all `N`) and optional `weights` (`K` or `2K` values,
-    /// finite; None = 1).
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        desired: &[Point2],
-        depth: Depths,
-        gain: f64,
-        frequencies: Option<usize>,
-        weights: Option<&[f64]>,
-        mode: InteractionMode,
-        dof: DofMask,
-        rcond: f64,
-    ) -> Result<Self, LawError> {
+    /// finite; None = 1), all in `opts`.
+    pub fn new(desired: &[Point2], depth: Depths, opts: FourierOptions) -> Result<Self, LawError> {
         check_points(desired, "desired")?;
         let n = desired.len();
         depth.check(n)?;
-        let gain = Gain::new(gain)?;
-        check_rcond(rcond)?;
-        let k = frequencies.unwrap_or(n);
+        let servo = Servo::new(&opts.servo)?;
+        let k = opts.frequencies.unwrap_or(n);
         if k == 0 || k > n {
             return Err(LawError::BadFrequencies { n, got: k });
         }
@@ -93,16 +80,11 @@ impl FourierIbvs {
             n,
             desired: desired.to_vec(),
             desired_depth: depth,
-            gain,
-            mode,
-            dof,
-            rcond,
+            servo,
             weights: vec![1.0; 2 * k],
             freq,
             fft,
             desired_spec,
-            j_desired: DMatrix::zeros(2 * k, 6),
-            pinv_desired: None,
             j_work: DMatrix::zeros(2 * k, 6),
             cols: vec![Complex64::new(0.0, 0.0); 6 * n],
             spec: vec![Complex64::new(0.0, 0.0); n],
@@ -110,7 +92,7 @@ impl FourierIbvs {
             rhs: DVector::zeros(2 * k),
             point_error_sq: 0.0,
         };
-        law.set_weights(weights)?;
+        law.set_weights(opts.weights.as_deref())?;
         let desired_pts = law.desired.clone();
         let depth = law.desired_depth.clone();
         let mut j = DMatrix::zeros(2 * k, 6);
@@ -122,10 +104,7 @@ impl FourierIbvs {
             &depth,
             &mut j,
         );
-        if mode == InteractionMode::Desired {
-            law.pinv_desired = Some(masked_pinv(&j, &dof, rcond)?);
-        }
-        law.j_desired = j;
+        law.servo.set_desired(j)?;
         Ok(law)
     }
 
@@ -170,16 +149,6 @@ impl FourierIbvs {
         self.n == 0
     }
 
-    /// The gain λ (1/s).
-    pub fn gain(&self) -> f64 {
-        self.gain.constant()
-    }
-
-    /// Sets the gain λ.
-    pub fn set_gain(&mut self, gain: f64) -> Result<(), LawError> {
-        self.gain.set_constant(gain)
-    }
-
     /// Signed frequencies of the selected components, in order.
     pub fn selected_frequencies(&self) -> Vec<i64> {
         self.freq
@@ -190,23 +159,7 @@ impl FourierIbvs {
 
     /// The pseudo-inverse `J_F⁺` at the desired contour (`6 × 2K`; desired interaction only).
     pub fn pinv_desired(&self) -> Option<&DMatrix<f64>> {
-        self.pinv_desired.as_ref()
-    }
-
-    /// The adaptive gain schedule, if any (it replaces the constant gain).
-    pub fn adaptive_gain(&self) -> Option<AdaptiveGain> {
-        self.gain.adaptive()
-    }
-
-    /// Sets (or, with `None`, removes) an adaptive gain: each call then uses
-    /// `λ = schedule.value(rms)` with `rms` = [`error_rms`](Self::error_rms) of that call.
-    pub fn set_adaptive_gain(&mut self, schedule: Option<AdaptiveGain>) {
-        self.gain.set_adaptive(schedule);
-    }
-
-    /// The gain λ used by the last velocity call (1/s; the constant gain before any call).
-    pub fn applied_gain(&self) -> f64 {
-        self.gain.applied()
+        self.servo.pinv_desired()
     }
 
     /// The unweighted real-form Fourier error of the last call (`2K`).
@@ -249,18 +202,12 @@ impl FourierIbvs {
         }
         self.compute_error(current)?;
         let rms = self.error_rms(); // a scalar: compute_error keeps the sum
-        let lambda = self.gain.for_error(|| rms);
+        let lambda = self.servo.lambda(|| rms);
         for i in 0..self.rhs.len() {
             self.rhs[i] = -lambda * self.weights[i] * self.error[i];
         }
-        let v = match self.mode {
-            InteractionMode::Desired => {
-                let p = self
-                    .pinv_desired
-                    .as_ref()
-                    .ok_or(LawError::NonFinite("missing pseudo-inverse"))?;
-                super::apply_pinv(p, &self.rhs, 1.0)
-            }
+        let v = match self.servo.interaction() {
+            InteractionMode::Desired => self.servo.apply_desired(&self.rhs, 1.0)?,
             InteractionMode::Current | InteractionMode::Mean => {
                 let depth = current_depth.unwrap_or(&self.desired_depth);
                 fourier_jacobian(
@@ -271,18 +218,15 @@ impl FourierIbvs {
                     depth,
                     &mut self.j_work,
                 );
-                if self.mode == InteractionMode::Mean {
-                    self.j_work += &self.j_desired;
-                    self.j_work *= 0.5;
-                }
-                let x = masked_lstsq(&self.j_work, &self.rhs, &self.dof, self.rcond)?;
-                [x[0], x[1], x[2], x[3], x[4], x[5]]
+                self.servo.solve(&mut self.j_work, &self.rhs)?
             }
         };
         check_twist(&v, "Fourier IBVS")?;
         Ok(v)
     }
 }
+
+servo_law!(FourierIbvs => servo);
 
 /// Real-form Fourier Jacobian `[Re J_F; Im J_F]` (rows interleaved per selected
 /// frequency): column `c` is the FFT of column `c` of `L_z = L_x + i·L_y`.

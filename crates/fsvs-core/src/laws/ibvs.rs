@@ -2,14 +2,16 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::{
-    check_twist, masked_lstsq, masked_pinv, AdaptiveGain, Gain, InteractionMode, LawError,
-};
+use super::servo::servo_law;
+use super::{check_twist, InteractionMode, LawError, Servo, ServoOptions};
 use crate::contour::{check_points_min, check_same_length, MIN_FEATURE_POINTS};
-use crate::interaction::{check_rcond, fill_interaction, Depths, DofMask};
+use crate::interaction::{fill_interaction, Depths};
 use crate::{Point2, Twist};
 
 /// Point IBVS with a chosen interaction matrix and DOF mask.
+///
+/// Shapes: `N` points, `e` and `s` of length `2N`, `L` of shape `2N × 6`,
+/// `L̂⁺` of shape `6 × 2N`; depths in metres, velocity in m/s and rad/s.
 ///
 /// `s` and `s*` are stacked interleaved (`x₀, y₀, x₁, y₁, …`); `L̂` is
 /// `L(s*, Z*)` (`desired`, pseudo-inverse computed once), `L(s, Z)` (`current`)
@@ -20,12 +22,7 @@ use crate::{Point2, Twist};
 pub struct Ibvs {
     desired: Vec<Point2>,
     desired_depth: Depths,
-    gain: Gain,
-    mode: InteractionMode,
-    dof: DofMask,
-    rcond: f64,
-    pinv_desired: Option<DMatrix<f64>>,
-    l_desired: DMatrix<f64>,
+    pub(super) servo: Servo,
     l_work: DMatrix<f64>,
     error: DVector<f64>,
     rhs: DVector<f64>,
@@ -36,35 +33,21 @@ impl Ibvs {
     /// the classic four-point target works) at depths `depth` (metres). A
     /// rank-deficient interaction matrix (collinear points) is pseudo-inverted with
     /// its small singular values (below `rcond` of the largest) dropped.
-    pub fn new(
-        desired: &[Point2],
-        depth: Depths,
-        gain: f64,
-        mode: InteractionMode,
-        dof: DofMask,
-        rcond: f64,
-    ) -> Result<Self, LawError> {
+    /// `opts`: gain, interaction, DOF mask and rcond ([`ServoOptions`]); the
+    /// adaptive gain's error size is the RMS point error [`error_rms`](Self::error_rms).
+    pub fn new(desired: &[Point2], depth: Depths, opts: ServoOptions) -> Result<Self, LawError> {
         check_points_min(desired, "desired", MIN_FEATURE_POINTS)?;
         depth.check(desired.len())?;
-        let gain = Gain::new(gain)?;
-        check_rcond(rcond)?;
+        let mut servo = Servo::new(&opts)?;
         let n = desired.len();
         let mut l_desired = DMatrix::zeros(2 * n, 6);
         fill_interaction(desired, &depth, &mut l_desired);
-        let pinv_desired = match mode {
-            InteractionMode::Desired => Some(masked_pinv(&l_desired, &dof, rcond)?),
-            _ => None,
-        };
+        servo.set_desired(l_desired)?;
         Ok(Self {
             desired: desired.to_vec(),
             desired_depth: depth,
-            gain,
-            mode,
-            dof,
-            rcond,
-            pinv_desired,
+            servo,
             l_work: DMatrix::zeros(2 * n, 6),
-            l_desired,
             error: DVector::zeros(2 * n),
             rhs: DVector::zeros(2 * n),
         })
@@ -80,40 +63,9 @@ impl Ibvs {
         self.desired.is_empty()
     }
 
-    /// The gain λ (1/s).
-    pub fn gain(&self) -> f64 {
-        self.gain.constant()
-    }
-
-    /// Sets the gain λ (positive, finite).
-    pub fn set_gain(&mut self, gain: f64) -> Result<(), LawError> {
-        self.gain.set_constant(gain)
-    }
-
-    /// The adaptive gain schedule, if any (it replaces the constant gain).
-    pub fn adaptive_gain(&self) -> Option<AdaptiveGain> {
-        self.gain.adaptive()
-    }
-
-    /// Sets (or, with `None`, removes) an adaptive gain: each call then uses
-    /// `λ = schedule.value(rms)` with `rms` the RMS point error of that call.
-    pub fn set_adaptive_gain(&mut self, schedule: Option<AdaptiveGain>) {
-        self.gain.set_adaptive(schedule);
-    }
-
-    /// The gain λ used by the last velocity call (1/s; the constant gain before any call).
-    pub fn applied_gain(&self) -> f64 {
-        self.gain.applied()
-    }
-
     /// The desired points.
     pub fn desired(&self) -> &[Point2] {
         &self.desired
-    }
-
-    /// The DOF mask.
-    pub fn dof(&self) -> DofMask {
-        self.dof
     }
 
     /// The last error `e = s − s*` (`2N`, interleaved).
@@ -166,29 +118,20 @@ impl Ibvs {
         // `error_rms`
         let n = self.desired.len().max(1) as f64;
         let error = &self.error;
-        let lambda = self.gain.for_error(|| (error.norm_squared() / n).sqrt());
-        let v = match self.mode {
-            InteractionMode::Desired => {
-                let p = self
-                    .pinv_desired
-                    .as_ref()
-                    .ok_or(LawError::NonFinite("missing pseudo-inverse"))?;
-                super::apply_pinv(p, &self.error, -lambda)
-            }
+        let lambda = self.servo.lambda(|| (error.norm_squared() / n).sqrt());
+        let v = match self.servo.interaction() {
+            InteractionMode::Desired => self.servo.apply_desired(&self.error, -lambda)?,
             InteractionMode::Current | InteractionMode::Mean => {
                 let depth = current_depth.unwrap_or(&self.desired_depth);
                 fill_interaction(current, depth, &mut self.l_work);
-                if self.mode == InteractionMode::Mean {
-                    self.l_work += &self.l_desired;
-                    self.l_work *= 0.5;
-                }
                 self.rhs.copy_from(&self.error);
                 self.rhs *= -lambda;
-                let x = masked_lstsq(&self.l_work, &self.rhs, &self.dof, self.rcond)?;
-                [x[0], x[1], x[2], x[3], x[4], x[5]]
+                self.servo.solve(&mut self.l_work, &self.rhs)?
             }
         };
         check_twist(&v, "IBVS")?;
         Ok(v)
     }
 }
+
+servo_law!(Ibvs => servo);

@@ -12,6 +12,12 @@
 //! * [`PathFollowingServo`]: weighted Fourier law through waypoints (§3.3, Algorithm 3);
 //! * [`MomentsServo`]: image-moment features (Tahri & Chaumette 2005), no correspondence;
 //! * [`Pbvs`]: position-based servoing, camera centre on a straight line.
+//!
+//! Every law plugs into one [`Servo`] (gain, constant or [`AdaptiveGain`];
+//! interaction mode; DOF mask; rcond; the desired pseudo-inverse), reached
+//! through the [`ServoLaw`] trait, and is built from the law's input and an
+//! options struct with `Default` ([`ServoOptions`], or a law-specific one that
+//! holds it: `FourierOptions { frequencies: Some(16), ..Default::default() }`).
 
 use std::str::FromStr;
 
@@ -35,18 +41,20 @@ mod moments;
 mod normal;
 mod path_following;
 mod pbvs;
+mod servo;
 mod straight_line;
 
-pub use correspondence_free::CorrespondenceFreeIbvs;
-pub use fourier::{lowest_frequencies, FourierIbvs};
+pub use crate::descriptors::lowest_frequencies;
+pub use correspondence_free::{CorrespondenceFreeIbvs, CorrespondenceFreeOptions, ShiftAligner};
+pub use fourier::{FourierIbvs, FourierOptions};
 pub use gain::AdaptiveGain;
-use gain::Gain;
 pub use ibvs::Ibvs;
-pub use moments::MomentsServo;
-pub use normal::{contour_normals, NormalContourIbvs};
+pub use moments::{MomentsOptions, MomentsServo};
+pub use normal::{contour_normals, NormalContourIbvs, NormalOptions};
 pub use path_following::{PathError, PathFollowingServo, PathOptions};
-pub use pbvs::Pbvs;
-pub use straight_line::{RotationSource, StraightLineServo};
+pub use pbvs::{Pbvs, PbvsOptions};
+pub use servo::{Servo, ServoLaw, ServoOptions};
+pub use straight_line::{RotationSource, StraightLineOptions, StraightLineServo};
 
 /// Errors of the control laws.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -288,6 +296,29 @@ pub(crate) fn masked_lstsq(
     }
     let p = masked_pinv(l, dof, rcond)?;
     Ok(Vector6::from_column_slice((p * b).as_slice()))
+}
+
+impl LawError {
+    /// The argument the error is about (`gain`, `interaction`, `frequencies`,
+    /// `weights`, `depth`, `rcond`, `desired`, `current`, ...), if it names one.
+    pub fn parameter(&self) -> Option<&'static str> {
+        match self {
+            Self::Contour(e) => e.parameter(),
+            Self::Interaction(e) => e.parameter(),
+            Self::Shift(e) => e.parameter(),
+            Self::Rotation(e) => e.parameter(),
+            Self::Geometry(e) => e.parameter(),
+            Self::Registration(e) => e.parameter(),
+            Self::Moment(e) => e.parameter(),
+            Self::BadGain { name, .. } => Some(name),
+            Self::UnknownInteraction(_) => Some("interaction"),
+            Self::BadFrequencies { .. } => Some("frequencies"),
+            Self::BadWeights(_) => Some("weights"),
+            Self::UnknownEstimator(_) => Some("estimator"),
+            Self::DepthAfterResample { .. } => Some("depth"),
+            Self::MissingInput(_) | Self::NonFinite(_) => None,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@
 //! contour normal (the point-to-contour distance of edge trackers):
 //!
 //! * align the current contour with the desired one by the Fourier-domain shift
-//!   search with the sub-sample offset ([`CorrespondenceFreeIbvs`]);
+//!   search with the sub-sample offset ([`ShiftAligner`]);
 //! * `e_n[i] = n_iᵀ(a_i − d_i)`, `L_n[i] = n_iᵀ·L_i` (one row per point; `n_i` the
 //!   unit normal of the desired contour for `desired` interaction, of the aligned
 //!   contour for `current`, the mean of both rows for `mean`);
@@ -22,10 +22,10 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::{check_gain, check_twist, masked_lstsq, masked_pinv, InteractionMode, LawError};
-use crate::contour::{validate, ContourError};
-use crate::interaction::{check_rcond, point_rows, Depths, DofMask};
-use crate::laws::CorrespondenceFreeIbvs;
+use super::servo::servo_law;
+use super::{check_twist, InteractionMode, LawError, Servo, ServoOptions, ShiftAligner};
+use crate::contour::{check_points_min, validate, ContourError, MIN_FEATURE_POINTS};
+use crate::interaction::{point_rows, Depths};
 use crate::shift::{ShiftEstimate, ShiftMethod};
 use crate::{Point2, Twist};
 
@@ -67,19 +67,36 @@ fn fill_normal_rows(points: &[Point2], normals: &[Point2], depth: &Depths, out: 
     }
 }
 
+/// Settings of [`NormalContourIbvs`] (`..Default::default()`: the affine shift search).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalOptions {
+    /// Gain, interaction, DOF mask and rcond.
+    pub servo: ServoOptions,
+    /// The shift search of the alignment (always with the sub-sample offset).
+    pub shift_method: ShiftMethod,
+}
+
+impl Default for NormalOptions {
+    fn default() -> Self {
+        Self {
+            servo: ServoOptions::default(),
+            shift_method: ShiftMethod::Affine,
+        }
+    }
+}
+
 /// Correspondence-free IBVS on the normal error (for contours sampled by arc length).
+///
+/// Shapes: `N` desired points, `e_n` of length `N`, `L_n` of shape `N × 6`,
+/// `L_n⁺` of shape `6 × N`. The adaptive gain's error size is
+/// [`error_rms`](Self::error_rms), the RMS normal error (normalized units).
 #[derive(Debug, Clone)]
 pub struct NormalContourIbvs {
-    aligner: CorrespondenceFreeIbvs,
+    aligner: ShiftAligner,
     desired: Vec<Point2>,
     desired_depth: Depths,
     normals: Vec<Point2>,
-    gain: f64,
-    mode: InteractionMode,
-    dof: DofMask,
-    rcond: f64,
-    rows_desired: DMatrix<f64>,
-    pinv_desired: Option<DMatrix<f64>>,
+    servo: Servo,
     rows_work: DMatrix<f64>,
     normals_work: Vec<Point2>,
     depth_work: Vec<f64>,
@@ -89,49 +106,22 @@ pub struct NormalContourIbvs {
 
 impl NormalContourIbvs {
     /// A law servoing to `desired` (a contour, canonical orientation recommended) at `depth`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        desired: &[Point2],
-        depth: Depths,
-        gain: f64,
-        shift_method: ShiftMethod,
-        mode: InteractionMode,
-        dof: DofMask,
-        rcond: f64,
-    ) -> Result<Self, LawError> {
+    pub fn new(desired: &[Point2], depth: Depths, opts: NormalOptions) -> Result<Self, LawError> {
         validate(desired, "desired")?;
         let n = desired.len();
         depth.check(n)?;
-        check_gain("gain", gain)?;
-        check_rcond(rcond)?;
-        let aligner = CorrespondenceFreeIbvs::new(
-            desired,
-            depth.clone(),
-            gain,
-            shift_method,
-            InteractionMode::Desired,
-            dof,
-            true,
-            rcond,
-        )?;
+        let mut servo = Servo::new(&opts.servo)?;
+        let aligner = ShiftAligner::new(desired, opts.shift_method, true)?;
         let normals = contour_normals(desired)?;
         let mut rows_desired = DMatrix::zeros(n, 6);
         fill_normal_rows(desired, &normals, &depth, &mut rows_desired);
-        let pinv_desired = match mode {
-            InteractionMode::Desired => Some(masked_pinv(&rows_desired, &dof, rcond)?),
-            _ => None,
-        };
+        servo.set_desired(rows_desired)?;
         Ok(Self {
             aligner,
             desired: desired.to_vec(),
             desired_depth: depth,
             normals,
-            gain,
-            mode,
-            dof,
-            rcond,
-            rows_desired,
-            pinv_desired,
+            servo,
             rows_work: DMatrix::zeros(n, 6),
             normals_work: vec![[0.0; 2]; n],
             depth_work: vec![0.0; n],
@@ -148,17 +138,6 @@ impl NormalContourIbvs {
     /// Always false.
     pub fn is_empty(&self) -> bool {
         self.desired.is_empty()
-    }
-
-    /// The gain λ (1/s).
-    pub fn gain(&self) -> f64 {
-        self.gain
-    }
-
-    /// Sets λ.
-    pub fn set_gain(&mut self, g: f64) -> Result<(), LawError> {
-        self.gain = check_gain("gain", g)?;
-        Ok(())
     }
 
     /// Unit normals of the desired contour.
@@ -204,21 +183,22 @@ impl NormalContourIbvs {
         if let Some(z) = current_depth {
             z.check(current.len())?;
         }
-        // Alignment (its IBVS output is not used).
-        self.aligner.velocity(current, None)?;
+        self.aligner.align(current)?;
         let aligned = self.aligner.aligned();
+        if self.aligner.interpolated() {
+            // a band-limited interpolation is checked again
+            check_points_min(aligned, "current", MIN_FEATURE_POINTS)?;
+        }
         for i in 0..n {
             let (a, d, nrm) = (aligned[i], self.desired[i], self.normals[i]);
             self.error[i] = nrm[0] * (a[0] - d[0]) + nrm[1] * (a[1] - d[1]);
         }
-        let v = match self.mode {
-            InteractionMode::Desired => {
-                let p = self
-                    .pinv_desired
-                    .as_ref()
-                    .ok_or(LawError::NonFinite("missing pseudo-inverse"))?;
-                super::apply_pinv(p, &self.error, -self.gain)
-            }
+        let error = &self.error;
+        let lambda = self
+            .servo
+            .lambda(|| (error.norm_squared() / n.max(1) as f64).sqrt());
+        let v = match self.servo.interaction() {
+            InteractionMode::Desired => self.servo.apply_desired(&self.error, -lambda)?,
             InteractionMode::Current | InteractionMode::Mean => {
                 contour_normals_into(aligned, &mut self.normals_work)?;
                 let shift = self.aligner.last_shift().map_or(0, |e| e.shift);
@@ -238,18 +218,15 @@ impl NormalContourIbvs {
                     (None, d) => self.desired_depth = d,
                     _ => {}
                 }
-                if self.mode == InteractionMode::Mean {
-                    self.rows_work += &self.rows_desired;
-                    self.rows_work *= 0.5;
-                }
                 for i in 0..n {
-                    self.rhs[i] = -self.gain * self.error[i];
+                    self.rhs[i] = -lambda * self.error[i];
                 }
-                let x = masked_lstsq(&self.rows_work, &self.rhs, &self.dof, self.rcond)?;
-                [x[0], x[1], x[2], x[3], x[4], x[5]]
+                self.servo.solve(&mut self.rows_work, &self.rhs)?
             }
         };
         check_twist(&v, "normal-error IBVS")?;
         Ok(v)
     }
 }
+
+servo_law!(NormalContourIbvs => servo);

@@ -24,7 +24,8 @@
 use nalgebra::{DMatrix, Matrix4, Matrix6, Vector3, Vector6};
 use thiserror::Error;
 
-use super::{FourierIbvs, InteractionMode, LawError};
+use super::servo::servo_law;
+use super::{FourierIbvs, FourierOptions, InteractionMode, LawError, ServoLaw, ServoOptions};
 use crate::correspondence::{fit_plane, Aligner, Correspondence};
 use crate::geometry::{check_pose, so3_log, split, GeometryError};
 use crate::interaction::{Depths, DofMask};
@@ -74,8 +75,11 @@ pub enum PathError {
 /// Settings of [`PathFollowingServo`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathOptions {
-    /// Gain λ (1/s), shared by the law and the desired twist.
-    pub gain: f64,
+    /// Gain λ (1/s, constant or adaptive of the RMS point error), shared by the
+    /// law and the desired twist, and the relative singular-value threshold
+    /// `rcond` of `J_F⁺`. The law always uses the `desired` interaction and all
+    /// six DOF (`servo.interaction` and `servo.dof` are unused).
+    pub servo: ServoOptions,
     /// Advance when the camera centre is within this distance of the waypoint (m).
     pub reach_tolerance_m: f64,
     /// ... and its orientation within this angle (radians).
@@ -84,8 +88,6 @@ pub struct PathOptions {
     pub regularization: f64,
     /// Optional bounds on every weight.
     pub weight_bounds: Option<(f64, f64)>,
-    /// Relative singular-value threshold of `J_F⁺`.
-    pub rcond: f64,
     /// How the current contour is aligned with the desired one (default: the
     /// registration; [`Correspondence::Given`] for points already in order).
     pub correspondence: Correspondence,
@@ -94,12 +96,11 @@ pub struct PathOptions {
 impl Default for PathOptions {
     fn default() -> Self {
         Self {
-            gain: 0.5,
+            servo: ServoOptions::default(),
             reach_tolerance_m: 0.005,
             reach_tolerance_rad: 1f64.to_radians(),
             regularization: 1e-8,
             weight_bounds: None,
-            rcond: 1e-6,
             correspondence: Correspondence::default(),
         }
     }
@@ -163,12 +164,15 @@ impl PathFollowingServo {
         let law = FourierIbvs::new(
             desired,
             depth.clone(),
-            opts.gain,
-            None,
-            None,
-            InteractionMode::Desired,
-            DofMask::all(),
-            opts.rcond,
+            FourierOptions {
+                servo: ServoOptions {
+                    interaction: InteractionMode::Desired,
+                    dof: DofMask::all(),
+                    ..opts.servo
+                },
+                frequencies: None,
+                weights: None,
+            },
         )?;
         // after the law has checked the desired points, the depths and the settings
         let plane = fit_plane(desired, &depth)?;
@@ -237,18 +241,6 @@ impl PathFollowingServo {
         self.law.error_rms()
     }
 
-    /// The gain λ.
-    pub fn gain(&self) -> f64 {
-        self.opts.gain
-    }
-
-    /// Sets the gain λ.
-    pub fn set_gain(&mut self, g: f64) -> Result<(), PathError> {
-        self.law.set_gain(g)?;
-        self.opts.gain = g;
-        Ok(())
-    }
-
     /// Number of points.
     pub fn len(&self) -> usize {
         self.law.len()
@@ -288,19 +280,21 @@ impl PathFollowingServo {
         self.plane
     }
 
-    /// Aligns `current` and fills `M` (6 × 2N): column `j` is `−λ·P[:, j]·e_j`.
+    /// Aligns `current` and fills `M` (6 × 2N): column `j` is `−λ·P[:, j]·e_j`
+    /// (`λ` the applied gain of this call).
     pub fn compute_weight_matrix(
         &mut self,
         current: &[Point2],
     ) -> Result<&DMatrix<f64>, PathError> {
         let aligned = self.aligner.align(current).map_err(LawError::from)?;
         self.law.compute_error(aligned)?;
+        let rms = self.law.error_rms();
+        let g = self.law.servo_mut().lambda(|| rms);
         let p = self
             .law
             .pinv_desired()
             .ok_or(LawError::NonFinite("missing pseudo-inverse"))?;
         let e = self.law.error();
-        let g = self.opts.gain;
         for j in 0..e.len() {
             for i in 0..6 {
                 self.m[(i, j)] = -g * p[(i, j)] * e[j];
@@ -315,7 +309,7 @@ impl PathFollowingServo {
         let dt = tw - t;
         let lin = r.transpose() * dt;
         let ang = so3_log(&(r.transpose() * rw));
-        let g = self.opts.gain;
+        let g = self.law.applied_gain();
         (
             [
                 g * lin.x,
@@ -511,5 +505,20 @@ impl PathFollowingServo {
             return Err(PathError::Law(LawError::NonFinite("weights")));
         }
         Ok(())
+    }
+}
+
+servo_law!(PathFollowingServo => law.servo);
+
+impl PathError {
+    /// The argument the error is about (`reach_tolerance_m`, `weight_bounds`, ...).
+    pub fn parameter(&self) -> Option<&'static str> {
+        match self {
+            Self::Law(e) => e.parameter(),
+            Self::Geometry(e) => e.parameter(),
+            Self::BadSetting { name, .. } => Some(name),
+            Self::NonFiniteTwist { .. } => Some("cdMc"),
+            Self::BadBounds { .. } => Some("weight_bounds"),
+        }
     }
 }

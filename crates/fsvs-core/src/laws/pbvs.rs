@@ -2,12 +2,12 @@
 
 use nalgebra::{Matrix3, Matrix4, Vector3};
 
-use super::{check_gain, check_twist, LawError};
+use super::servo::servo_law;
+use super::{check_twist, LawError, Servo, ServoOptions};
 use crate::correspondence::{Aligner, Correspondence};
 use crate::geometry::{
     check_pose, estimate_homography, homography_pose, so3_log, split, GeometryError,
 };
-use crate::interaction::DofMask;
 use crate::{Point2, Twist};
 
 /// PBVS on `e = (c*t_c, θu(c*R_c))`: `v = −λ·c*R_cᵀ·c*t_c`, `ω = −λ·θu`.
@@ -26,24 +26,33 @@ use crate::{Point2, Twist};
 /// [`velocity_from_points`](Self::velocity_from_points): the homography
 /// between corresponded current and desired points, decomposed with the
 /// object plane known in the desired frame (`nᵀ·P = d`).
+///
+/// Of the [`ServoOptions`], PBVS uses the gain (constant or adaptive, the
+/// error size being `‖e‖/√6` with `e = (c*t_c, θu)`, metres and radians) and the
+/// DOF mask; it has no interaction matrix (interaction and rcond, checked, are unused).
 #[derive(Debug, Clone)]
 pub struct Pbvs {
-    gain: f64,
-    dof: DofMask,
+    servo: Servo,
     plane: Option<(Vector3<f64>, f64)>,
     aligner: Option<Aligner>,
     pose: Matrix4<f64>,
 }
 
+/// Settings of [`Pbvs`] (`PbvsOptions { plane: Some((n, d)), ..Default::default() }`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PbvsOptions {
+    /// Gain and DOF mask.
+    pub servo: ServoOptions,
+    /// (unit normal, distance in metres) of the object plane in the desired
+    /// camera frame, needed by `velocity_from_points` and `velocity_from_contour`.
+    pub plane: Option<(Vector3<f64>, f64)>,
+}
+
 impl Pbvs {
-    /// A PBVS law; `plane` = (unit normal, distance in metres) of the object
-    /// plane in the desired camera frame, needed by `velocity_from_points`.
-    pub fn new(
-        gain: f64,
-        dof: DofMask,
-        plane: Option<(Vector3<f64>, f64)>,
-    ) -> Result<Self, LawError> {
-        check_gain("gain", gain)?;
+    /// A PBVS law with the settings `opts`.
+    pub fn new(opts: PbvsOptions) -> Result<Self, LawError> {
+        let servo = Servo::new(&opts.servo)?;
+        let plane = opts.plane;
         if let Some((n, d)) = plane {
             if !(n.iter().all(|v| v.is_finite()) && n.norm() > 0.0 && d.is_finite() && d > 0.0) {
                 return Err(LawError::Geometry(GeometryError::Homography(
@@ -53,8 +62,7 @@ impl Pbvs {
             }
         }
         Ok(Self {
-            gain,
-            dof,
+            servo,
             plane: plane.map(|(n, d)| (n / n.norm(), d)),
             aligner: None,
             pose: Matrix4::identity(),
@@ -94,17 +102,6 @@ impl Pbvs {
         self.aligner.as_ref().map_or(0, Aligner::shift)
     }
 
-    /// The gain λ (1/s).
-    pub fn gain(&self) -> f64 {
-        self.gain
-    }
-
-    /// Sets the gain λ.
-    pub fn set_gain(&mut self, gain: f64) -> Result<(), LawError> {
-        self.gain = check_gain("gain", gain)?;
-        Ok(())
-    }
-
     /// The pose `c*M_c` used by the last call.
     pub fn pose(&self) -> &Matrix4<f64> {
         &self.pose
@@ -135,12 +132,17 @@ impl Pbvs {
         self.law(&r, &t)
     }
 
-    fn law(&self, r: &Matrix3<f64>, t: &Vector3<f64>) -> Result<Twist, LawError> {
-        let lin = -(r.transpose() * t) * self.gain;
-        let ang = -so3_log(r) * self.gain;
+    fn law(&mut self, r: &Matrix3<f64>, t: &Vector3<f64>) -> Result<Twist, LawError> {
+        let theta_u = so3_log(r);
+        let lambda = self
+            .servo
+            .lambda(|| ((t.norm_squared() + theta_u.norm_squared()) / 6.0).sqrt());
+        let lin = -(r.transpose() * t) * lambda;
+        let ang = -theta_u * lambda;
+        let dof = self.servo.dof();
         let mut v = [lin.x, lin.y, lin.z, ang.x, ang.y, ang.z];
         for (k, x) in v.iter_mut().enumerate() {
-            if !self.dof.0[k] {
+            if !dof.0[k] {
                 *x = 0.0;
             }
         }
@@ -148,3 +150,5 @@ impl Pbvs {
         Ok(v)
     }
 }
+
+servo_law!(Pbvs => servo);

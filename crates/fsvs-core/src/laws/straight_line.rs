@@ -23,7 +23,8 @@ use std::str::FromStr;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use super::{check_gain, check_twist, masked_lstsq, LawError};
+use super::servo::servo_law;
+use super::{check_gain, check_twist, masked_lstsq, LawError, Servo, ServoOptions};
 use crate::contour::validate;
 use crate::correspondence::{fit_plane, Aligner, Correspondence};
 use crate::geometry::{decompose_homography, so3_log, warp_rotation_into};
@@ -63,14 +64,50 @@ impl FromStr for RotationSource {
     }
 }
 
+/// Settings of [`StraightLineServo`] (`..Default::default()`: `λ_ω = λ_t`,
+/// the homography, the registration, all frequencies, `servo.rcond = 1e-9`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StraightLineOptions {
+    /// The translation gain λ_t (constant or adaptive), the DOF mask and the
+    /// rcond of the translational least squares (the interaction is always
+    /// `L_t(s*, Z*)`: `servo.interaction` is unused).
+    pub servo: ServoOptions,
+    /// The rotation gain λ_ω (1/s; default: the constant `servo.gain`).
+    pub rotation_gain: Option<f64>,
+    /// How the rotation is estimated.
+    pub source: RotationSource,
+    /// How the current contour is aligned with the desired one.
+    pub correspondence: Correspondence,
+    /// Limit the Fourier–Taylor fit to the lowest |k| (`None`: all).
+    pub frequencies: Option<usize>,
+}
+
+impl Default for StraightLineOptions {
+    fn default() -> Self {
+        Self {
+            servo: ServoOptions {
+                rcond: 1e-9,
+                ..ServoOptions::default()
+            },
+            rotation_gain: None,
+            source: RotationSource::Homography,
+            correspondence: Correspondence::default(),
+            frequencies: None,
+        }
+    }
+}
+
 /// The decoupled straight-line servo.
+///
+/// Shapes: `N` desired points, `L_t` of shape `2N × 3`; `R̂` is `3 × 3`. The
+/// adaptive gain (λ_t only; λ_ω stays constant) has the error size
+/// [`error_rms`](Self::error_rms), the RMS aligned point error.
 #[derive(Debug, Clone)]
 pub struct StraightLineServo {
     n: usize,
     desired: Vec<Point2>,
-    gain: f64,
+    servo: Servo,
     rotation_gain: f64,
-    dof: DofMask,
     source: RotationSource,
     rot: RotationEstimator,
     rot_opts: RotationOptions,
@@ -88,27 +125,30 @@ pub struct StraightLineServo {
 impl StraightLineServo {
     /// A servo to `desired` at depths `depth`.
     ///
-    /// `gain` is the translation gain λ_t, `rotation_gain` λ_ω (default λ_t);
-    /// `correspondence` says how the current contour is aligned with the desired
+    /// `opts.servo.gain` is the translation gain λ_t, `opts.rotation_gain` λ_ω (default λ_t);
+    /// `opts.correspondence` says how the current contour is aligned with the desired
     /// one before each step (default: the registration, any number of points; see
-    /// [`crate::correspondence`]); `frequencies` limits the Fourier–Taylor fit to
+    /// [`crate::correspondence`]); `opts.frequencies` limits the Fourier–Taylor fit to
     /// the lowest |k|.
-    #[allow(clippy::too_many_arguments)]
     pub fn new(
         desired: &[Point2],
         depth: Depths,
-        gain: f64,
-        rotation_gain: Option<f64>,
-        dof: DofMask,
-        source: RotationSource,
-        correspondence: Correspondence,
-        frequencies: Option<usize>,
+        opts: StraightLineOptions,
     ) -> Result<Self, LawError> {
+        let StraightLineOptions {
+            servo,
+            rotation_gain,
+            source,
+            correspondence,
+            frequencies,
+        } = opts;
+        let dof = servo.dof;
         validate(desired, "desired")?;
         let n = desired.len();
         depth.check(n)?;
-        check_gain("gain", gain)?;
-        let rotation_gain = check_gain("rotation_gain", rotation_gain.unwrap_or(gain))?;
+        check_gain("gain", servo.gain)?;
+        let rotation_gain = check_gain("rotation_gain", rotation_gain.unwrap_or(servo.gain))?;
+        let servo = Servo::new(&servo)?;
         let mut l_t = DMatrix::zeros(2 * n, 3);
         for (i, p) in desired.iter().enumerate() {
             let z = depth.at(i);
@@ -138,9 +178,8 @@ impl StraightLineServo {
         Ok(Self {
             n,
             desired: desired.to_vec(),
-            gain,
+            servo,
             rotation_gain,
-            dof,
             source,
             rot: {
                 let mut r = RotationEstimator::new(desired)?;
@@ -168,17 +207,6 @@ impl StraightLineServo {
     /// Always false.
     pub fn is_empty(&self) -> bool {
         self.n == 0
-    }
-
-    /// Translation gain λ_t.
-    pub fn gain(&self) -> f64 {
-        self.gain
-    }
-
-    /// Sets λ_t.
-    pub fn set_gain(&mut self, g: f64) -> Result<(), LawError> {
-        self.gain = check_gain("gain", g)?;
-        Ok(())
     }
 
     /// Rotation gain λ_ω.
@@ -237,6 +265,9 @@ impl StraightLineServo {
             .zip(&self.desired)
             .map(|(a, d)| (a[0] - d[0]).powi(2) + (a[1] - d[1]).powi(2))
             .sum();
+        let error_sq = self.error_sq;
+        let lambda = self.servo.lambda(|| (error_sq / n as f64).sqrt());
+        let dof = self.servo.dof();
         let mut v = [0.0; 6];
         match self.source {
             RotationSource::Fourier => {
@@ -259,19 +290,19 @@ impl StraightLineServo {
                     }
                 }
                 for (i, (p, d)) in self.derotated.iter().zip(&self.desired).enumerate() {
-                    self.rhs[2 * i] = -self.gain * (p[0] - d[0]);
-                    self.rhs[2 * i + 1] = -self.gain * (p[1] - d[1]);
+                    self.rhs[2 * i] = -lambda * (p[0] - d[0]);
+                    self.rhs[2 * i + 1] = -lambda * (p[1] - d[1]);
                 }
                 let tmask = DofMask([
-                    self.dof.is_active(0),
-                    self.dof.is_active(1),
-                    self.dof.is_active(2),
+                    dof.is_active(0),
+                    dof.is_active(1),
+                    dof.is_active(2),
                     false,
                     false,
                     false,
                 ]);
                 if tmask.count() > 0 {
-                    let x = masked_lstsq(&self.a_work, &self.rhs, &tmask, 1e-9)?;
+                    let x = masked_lstsq(&self.a_work, &self.rhs, &tmask, self.servo.rcond())?;
                     v[..3].copy_from_slice(&[x[0], x[1], x[2]]);
                 }
             }
@@ -281,15 +312,15 @@ impl StraightLineServo {
                 self.rotation = c_r_d.transpose();
                 // camera centre in the desired frame, then the velocity in the camera frame
                 let centre = -(self.rotation * c_t_d);
-                let vc = -(self.rotation.transpose() * centre) * self.gain;
+                let vc = -(self.rotation.transpose() * centre) * lambda;
                 for i in 0..3 {
-                    v[i] = if self.dof.is_active(i) { vc[i] } else { 0.0 };
+                    v[i] = if dof.is_active(i) { vc[i] } else { 0.0 };
                 }
             }
         }
         let theta = so3_log(&self.rotation);
         for i in 0..3 {
-            v[3 + i] = if self.dof.is_active(3 + i) {
+            v[3 + i] = if dof.is_active(3 + i) {
                 -self.rotation_gain * theta[i]
             } else {
                 0.0
@@ -299,3 +330,5 @@ impl StraightLineServo {
         Ok(v)
     }
 }
+
+servo_law!(StraightLineServo => servo);
