@@ -59,6 +59,9 @@ D = ellipse()
         (lambda: fsvs.AdaptiveGain(0.1, 0.5, -1.0), fsvs.LawError, "slope_at_zero"),
         (lambda: fsvs.IBVS(D, 1.0).velocity(D[:10]), fsvs.ContourError, "current"),
         (lambda: fsvs.estimate_shift(D, D, method="nope"), fsvs.ShiftError, "method"),
+        (lambda: fsvs.CameraIntrinsics(-1.0, 500.0, 320.0, 240.0), fsvs.CameraError, "fx"),
+        (lambda: fsvs.resample_contour(D, 2), fsvs.ContourError, "n"),
+        (lambda: fsvs.PBVS().velocity(np.zeros((3, 3))), fsvs.GeometryError, "cdMc"),
     ],
 )
 def test_errors_name_their_parameter(call, kind, parameter) -> None:

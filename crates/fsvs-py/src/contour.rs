@@ -47,10 +47,10 @@ pub fn resample_contour<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let n = crate::convert::count(n, "n", ContourError::new_err)?;
     if n < contour::MIN_POINTS {
-        return Err(ContourError::new_err(format!(
-            "n must be at least {} points, got {n}",
-            contour::MIN_POINTS
-        )));
+        return Err(crate::errors::raise::<ContourError>(
+            format!("n must be at least {} points, got {n}", contour::MIN_POINTS),
+            Some("n"),
+        ));
     }
     let p = crate::convert::points(points, "points")?;
     let out = py.detach(|| contour::resample(&p, n)).py_err()?;

@@ -47,9 +47,10 @@ fn parse_polarity(value: &str) -> PyResult<Polarity> {
         "auto" => Ok(Polarity::Auto),
         "dark" => Ok(Polarity::Dark),
         "bright" => Ok(Polarity::Bright),
-        other => Err(ImageError::new_err(format!(
-            "polarity: expected 'auto', 'dark' or 'bright', got {other:?}"
-        ))),
+        other => Err(crate::errors::raise::<ImageError>(
+            format!("polarity: expected 'auto', 'dark' or 'bright', got {other:?}"),
+            Some("polarity"),
+        )),
     }
 }
 
@@ -58,9 +59,10 @@ fn parse_refinement(value: &str) -> PyResult<Refinement> {
         "integral" => Ok(Refinement::Integral),
         "crossing" => Ok(Refinement::Crossing),
         "none" => Ok(Refinement::None),
-        other => Err(ImageError::new_err(format!(
-            "method: expected 'integral', 'crossing' or 'none', got {other:?}"
-        ))),
+        other => Err(crate::errors::raise::<ImageError>(
+            format!("method: expected 'integral', 'crossing' or 'none', got {other:?}"),
+            Some("method"),
+        )),
     }
 }
 
@@ -127,9 +129,10 @@ pub fn contour_outline<'py>(
             Ok(a) => format!("a {}-D array of {}", a.ndim(), a.dtype()),
             Err(_) => format!("{}", image.get_type().name()?),
         };
-        return Err(ImageError::new_err(format!(
-            "image: expected a 2-D uint8, uint16 or float32 array, got {what}"
-        )));
+        return Err(crate::errors::raise::<ImageError>(
+            format!("image: expected a 2-D uint8, uint16 or float32 array, got {what}"),
+            Some("image"),
+        ));
     };
     let boundary: Vec<i32> = outline.boundary.iter().flat_map(|p| [p[0], p[1]]).collect();
     let rows = outline.boundary.len();

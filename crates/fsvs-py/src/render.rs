@@ -36,7 +36,10 @@ fn polygons(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Vec<Point2>>> {
     {
         let item = item?;
         let poly = points(&item, "polygon").map_err(|e| {
-            RenderError::new_err(format!("polygons: polygon {k}: {}", e.value(item.py())))
+            crate::errors::raise::<RenderError>(
+                format!("polygons: polygon {k}: {}", e.value(item.py())),
+                Some("polygons"),
+            )
         })?;
         out.push(poly);
     }
@@ -75,17 +78,21 @@ pub fn render_polygons<'py>(
         blur_sigma,
     };
     if !(noise.is_finite() && noise >= 0.0) {
-        return Err(RenderError::new_err(format!(
-            "noise: expected noise >= 0 (grey levels), got {noise}"
-        )));
+        return Err(crate::errors::raise::<RenderError>(
+            format!("noise: expected noise >= 0 (grey levels), got {noise}"),
+            Some("noise"),
+        ));
     }
     let draws: Option<Vec<f32>> = match (&draws, noise > 0.0) {
         (Some(a), true) => {
             if a.shape() != [h, w] {
-                return Err(RenderError::new_err(format!(
-                    "draws: expected ({h}, {w}) standard normal draws, got {:?}",
-                    a.shape()
-                )));
+                return Err(crate::errors::raise::<RenderError>(
+                    format!(
+                        "draws: expected ({h}, {w}) standard normal draws, got {:?}",
+                        a.shape()
+                    ),
+                    Some("draws"),
+                ));
             }
             Some(a.as_array().iter().copied().collect())
         }

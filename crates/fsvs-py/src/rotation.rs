@@ -112,18 +112,22 @@ pub fn estimate_rotation(
     let frequencies =
         crate::convert::opt_count(frequencies, "frequencies", RotationError::new_err)?;
     let max_iterations = usize::try_from(max_iterations).map_err(|_| {
-        RotationError::new_err(format!(
-            "max_iterations must be a positive integer, got {max_iterations}"
-        ))
+        crate::errors::raise::<RotationError>(
+            format!("max_iterations must be a positive integer, got {max_iterations}"),
+            Some("max_iterations"),
+        )
     })?;
     let model = RotationModel::parse(model, ax).py_err()?;
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
     let initial = initial.map(|m| matrix3(m, "initial")).transpose()?;
     if !(tolerance_deg.is_finite() && tolerance_deg > 0.0) {
-        return Err(RotationError::new_err(format!(
-            "tolerance_deg must be a positive finite angle in degrees, got {tolerance_deg}"
-        )));
+        return Err(crate::errors::raise::<RotationError>(
+            format!(
+                "tolerance_deg must be a positive finite angle in degrees, got {tolerance_deg}"
+            ),
+            Some("tolerance_deg"),
+        ));
     }
     let opts = RotationOptions {
         axes: ax,
@@ -152,8 +156,12 @@ pub fn taylor_warp<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let p = crate::convert::points(points, "points")?;
     let w = Vector3::from(vector::<3>(theta_u, "theta_u")?);
-    let order = usize::try_from(order)
-        .map_err(|_| RotationError::new_err(format!("order must be 1 or 2, got {order}")))?;
+    let order = usize::try_from(order).map_err(|_| {
+        crate::errors::raise::<RotationError>(
+            format!("order must be 1 or 2, got {order}"),
+            Some("order"),
+        )
+    })?;
     let out = core::taylor_warp(&p, &w, order).py_err()?;
     points_to_py(py, &out)
 }

@@ -86,7 +86,7 @@ impl Servo {
     /// `desired` interaction its masked pseudo-inverse `P` (`6 × m`: the rows of
     /// inactive DOF zero, the active block `pinv(L[:, active])` by SVD with the
     /// singular values below `rcond·σ_max` dropped) is computed here, once.
-    pub fn set_desired(&mut self, l_desired: DMatrix<f64>) -> Result<(), LawError> {
+    pub(crate) fn set_desired(&mut self, l_desired: DMatrix<f64>) -> Result<(), LawError> {
         self.pinv_desired = match self.mode {
             InteractionMode::Desired => Some(masked_pinv(&l_desired, &self.dof, self.rcond)?),
             _ => None,
@@ -147,7 +147,7 @@ impl Servo {
 
     /// `λ` for a call: the schedule's value at the error size `size()` (evaluated
     /// only with a schedule), or the constant; remembered as the applied gain.
-    pub fn lambda(&mut self, size: impl FnOnce() -> f64) -> f64 {
+    pub(crate) fn lambda(&mut self, size: impl FnOnce() -> f64) -> f64 {
         self.gain.for_error(size)
     }
 
@@ -269,6 +269,24 @@ mod tests {
         assert_eq!(bad_rcond.err().and_then(|e| e.parameter()), Some("rcond"));
         let short = Ibvs::new(&ellipse(2, 1.0), Depths::Uniform(1.0), o);
         assert_eq!(short.err().and_then(|e| e.parameter()), Some("desired"));
+        let depth = Ibvs::new(&ellipse(8, 1.0), Depths::Uniform(-1.0), o);
+        assert_eq!(depth.err().and_then(|e| e.parameter()), Some("depth"));
+        let dof = DofMask::from_names(&["tq".to_string()]).map_err(LawError::from);
+        assert_eq!(dof.err().and_then(|e| e.parameter()), Some("dof"));
+        let path = crate::laws::PathFollowingServo::new(
+            &ellipse(16, 1.0),
+            Depths::Uniform(1.0),
+            &[],
+            crate::laws::PathOptions {
+                weight_bounds: Some((2.0, 3.0)),
+                ..Default::default()
+            },
+        );
+        assert_eq!(
+            path.err().and_then(|e| e.parameter()),
+            Some("weight_bounds")
+        );
+        assert_eq!(LawError::NonFinite("IBVS").parameter(), None);
     }
 
     #[test]
