@@ -352,7 +352,7 @@ def test_missing_file_and_bad_toml(tmp_path: Path) -> None:
         load_scenario(broken)
     folder = tmp_path / "folder.toml"
     folder.mkdir()
-    with pytest.raises(ScenarioError, match="cannot read"):
+    with pytest.raises(ScenarioError, match="folder.toml: is a directory, not a file"):
         load_scenario(folder)
 
 

@@ -8,10 +8,13 @@ fatal to the campaign.
 from __future__ import annotations
 
 import concurrent.futures
+import json
 import math
 import os
+import signal
 import time
-from typing import Any, Callable, Optional, Sequence
+from pathlib import Path
+from typing import Any, Callable, Optional, Sequence, Union
 
 from ..config.campaign import Campaign
 from ..config.scenario import scenario_from_dict
@@ -101,11 +104,53 @@ def _chunks(jobs: list[_Job], workers: int) -> list[list[_Job]]:
     return [jobs[i : i + size] for i in range(0, len(jobs), size)]
 
 
+#: The journal of finished runs a campaign keeps in its output folder while it runs
+#: (``run_campaign(journal=...)``): one JSON line per run, removed once the tables are
+#: written; an interrupted campaign continues from it with ``resume=True``.
+JOURNAL_NAME = "trials.partial.jsonl"
+
+
+def _journal_key(campaign: Campaign) -> dict[str, Any]:
+    """What a journal must match to be resumed: the same campaign, trials and seed."""
+    return {
+        "campaign": campaign.name,
+        "trials": campaign.trials,
+        "seed": campaign.seed,
+        "methods": list(campaign.methods),
+    }
+
+
+def _read_journal(path: Path, campaign: Campaign) -> dict[int, tuple[dict[str, Any], float]]:
+    """The finished runs of an earlier, interrupted run of ``campaign`` (by job index)."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    try:
+        header = json.loads(lines[0]) if lines else None
+    except ValueError:
+        header = None
+    if header != _journal_key(campaign):
+        raise ScenarioError(
+            path,
+            None,
+            f"the partial results are not those of this campaign ({_journal_key(campaign)}); "
+            "run without --resume to start again",
+        )
+    done: dict[int, tuple[dict[str, Any], float]] = {}
+    for line in lines[1:]:
+        try:
+            entry = json.loads(line)
+            done[int(entry["index"])] = (dict(entry["row"]), float(entry["seconds"]))
+        except (ValueError, KeyError, TypeError):
+            break  # the last line of a run killed while writing it: run it again
+    return done
+
+
 def run_campaign(
     campaign: Campaign,
     workers: Optional[int] = None,
     client: Optional[Any] = None,
     progress: bool = False,
+    journal: Optional[Union[str, Path]] = None,
+    resume: bool = False,
 ) -> CampaignResult:
     """Run every method from every start of ``campaign``.
 
@@ -118,6 +163,14 @@ def run_campaign(
     that cannot handle the drawn shape, or any other exception) is recorded with
     status ``error`` and the message.  ``progress`` shows a tqdm bar over the runs
     if tqdm is installed.
+
+    ``journal``: a file to which every finished run is appended (one JSON line, exact
+    floats) as it finishes, so that an interrupted campaign (Ctrl-C raises
+    ``KeyboardInterrupt`` out of this call; the worker processes ignore SIGINT and
+    finish their current chunk) keeps its runs.  With ``resume`` the runs already in
+    the journal are taken from it instead of being run again: the result is the one
+    of an uninterrupted campaign (each run depends only on its trial).  The caller
+    removes the journal once it has written the result.
     """
     if client is not None and workers is not None:
         raise ValueError("give either workers (process pool) or client (dask), not both")
@@ -128,10 +181,30 @@ def run_campaign(
     jobs = _jobs(campaign, starts)
     bar = progress_bar(len(jobs), campaign.name, unit="run", leave=True) if progress else None
     outputs: list[Optional[tuple[dict[str, Any], float]]] = [None] * len(jobs)
+    journal_file = None
+    if journal is not None:
+        path = Path(journal)
+        if resume and path.exists():
+            for index, finished in _read_journal(path, campaign).items():
+                if 0 <= index < len(jobs):
+                    outputs[index] = finished
+        journal_file = open(path, "w", encoding="utf-8")  # noqa: SIM115 - closed below
+        journal_file.write(json.dumps(_journal_key(campaign)) + "\n")
+        for index, finished_run in enumerate(outputs):
+            if finished_run is not None:
+                journal_file.write(_journal_line(index, *finished_run))
+        journal_file.flush()
+    jobs = [job for job in jobs if outputs[job[0]] is None]
+    if bar is not None:
+        bar.update(len(outputs) - len(jobs))
 
     def collect(chunk_result: list[tuple[int, dict[str, Any], float]]) -> None:
         for index, row, seconds in chunk_result:
             outputs[index] = (row, seconds)
+            if journal_file is not None:
+                journal_file.write(_journal_line(index, row, seconds))
+        if journal_file is not None:
+            journal_file.flush()
         if bar is not None:
             bar.update(len(chunk_result))
 
@@ -141,14 +214,16 @@ def run_campaign(
             _run_dask(client, _chunks(jobs, 8), collect)
         else:
             count = int(workers) if workers is not None else (os.cpu_count() or 1)
-            count = max(1, min(count, len(jobs)))
+            count = max(1, min(count, len(jobs) or 1))
             if count == 1:
                 backend = "serial"
                 for job in jobs:
                     collect([_run_job(job)])
             else:
                 backend = "processes"
-                with concurrent.futures.ProcessPoolExecutor(max_workers=count) as pool:
+                with concurrent.futures.ProcessPoolExecutor(
+                    max_workers=count, initializer=_ignore_sigint
+                ) as pool:
                     futures = [pool.submit(_run_chunk, chunk) for chunk in _chunks(jobs, count)]
                     try:
                         for future in concurrent.futures.as_completed(futures):
@@ -156,10 +231,19 @@ def run_campaign(
                     except BaseException:
                         for future in futures:
                             future.cancel()
+                        # the chunks already running finish: keep them in the journal
+                        for future in futures:
+                            if not future.cancelled():
+                                try:
+                                    collect(future.result())
+                                except BaseException:  # noqa: BLE001 - the first error wins
+                                    pass
                         raise
     finally:
         if bar is not None:
             bar.close()
+        if journal_file is not None:
+            journal_file.close()
     rows: list[dict[str, Any]] = []
     seconds: list[float] = []
     for output in outputs:
@@ -175,6 +259,15 @@ def run_campaign(
         backend=backend,
         workers=count,
     )
+
+
+def _journal_line(index: int, row: dict[str, Any], seconds: float) -> str:
+    return json.dumps({"index": index, "row": row, "seconds": seconds}) + "\n"
+
+
+def _ignore_sigint() -> None:
+    """Worker processes leave Ctrl-C to the parent (no traceback per worker)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _run_dask(

@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 from typing import Any, Optional
 
-from ..config.limits import MIN_CONTOUR_POINTS
+from ..config.limits import MAX_TARGET_POINTS, MIN_CONTOUR_POINTS
 
 __all__ = ["add_commands"]
 
@@ -86,6 +86,10 @@ def _add_control_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: the extraction's parameters (an error's ``parameter``) as options of these commands
+EXTRACT_OPTIONS = {"smooth_sigma": "--smooth", "polarity": "--polarity"}
+
+
 class _InputError(Exception):
     """A bad input file: the message names it (exit code 2)."""
 
@@ -101,9 +105,10 @@ def _check_options(args: argparse.Namespace) -> None:
         raise _InputError(f"--depth: expected a positive depth in metres, got {args.depth}")
     if not (math.isfinite(args.gain) and args.gain > 0.0):
         raise _InputError(f"--gain: expected a positive gain, got {args.gain}")
-    if args.n_points < MIN_CONTOUR_POINTS:
+    if not MIN_CONTOUR_POINTS <= args.n_points <= MAX_TARGET_POINTS:
         raise _InputError(
-            f"--n-points: expected at least {MIN_CONTOUR_POINTS}, got {args.n_points}"
+            f"--n-points: expected an integer in [{MIN_CONTOUR_POINTS}, {MAX_TARGET_POINTS}], "
+            f"got {args.n_points}"
         )
     if not (math.isfinite(args.smooth) and args.smooth >= 0.0):
         raise _InputError(f"--smooth: expected a non-negative sigma (pixels), got {args.smooth}")
@@ -133,7 +138,10 @@ def _contour(image: Any, camera: Any, args: argparse.Namespace, name: str, facto
             polarity=args.polarity,
         )
     except ImageError as err:
-        raise _InputError(f"{name}: {err}") from None
+        # an option the core refused (its range, e.g. smooth_sigma <= 1000) is named as
+        # the command line's option, anything else as a problem of the image file
+        option = EXTRACT_OPTIONS.get(err.parameter or "")
+        raise _InputError(f"{option or name}: {err}") from None
 
 
 def _registration_factor(args: argparse.Namespace) -> int:
@@ -238,12 +246,16 @@ def _cmd_track(args: argparse.Namespace) -> int:
         factor = _registration_factor(args)
         if args.frames is not None and args.frames < 1:
             raise _InputError(f"--frames: expected at least 1, got {args.frames}")
+        if Path(args.out).is_dir():
+            raise _InputError(f"--out {args.out}: is a directory; give the CSV file to write")
         live = args.video.isdigit()
         if live:  # a camera index: OpenCV's VideoCapture(index)
             capture = cv2.VideoCapture(int(args.video))
             if not capture.isOpened():
                 raise _InputError(f"camera {args.video}: cannot open (is a camera connected?)")
         else:
+            if Path(args.video).is_dir():
+                raise _InputError(f"{args.video}: is a directory, not a video file")
             if not Path(args.video).is_file():
                 raise _InputError(f"{args.video}: no such file")
             capture = cv2.VideoCapture(args.video)

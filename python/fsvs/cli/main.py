@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Optional, Sequence, TextIO
 
 from .._fsvs import __version__
+from ..campaign.runner import JOURNAL_NAME
 from ..config.model import Scenario
 from ..config.scenario import (
     builtin_scenario_path,
@@ -380,17 +381,30 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         except (OSError, TimeoutError, ValueError) as err:
             return _error(f"--dask {args.dask}: cannot connect to the scheduler: {err}")
     out = Path(args.out) if args.out else Path("out") / campaign.name
+    out.mkdir(parents=True, exist_ok=True)
+    journal = out / JOURNAL_NAME
     try:
         result = run_campaign(
             campaign,
             workers=args.workers,
             client=client,
             progress=_progress_wanted(args.quiet),
+            journal=journal,
+            resume=args.resume,
         )
+    except KeyboardInterrupt:
+        kept = max(0, len(journal.read_text(encoding="utf-8").splitlines()) - 1)
+        print(
+            f"fsvs: interrupted; {kept} finished runs kept in {journal}: continue with "
+            f"fsvs campaign {args.file} --out {out} --resume (and the same --trials)",
+            file=sys.stderr,
+        )
+        return 130
     finally:
         if client is not None:
             client.close()  # type: ignore[no-untyped-call, unused-ignore]
     written = result.write(out, plots=not args.no_plots)
+    journal.unlink()
     if not args.quiet:
         runs = len(result.trials)
         where = (
@@ -525,6 +539,12 @@ def _parser() -> argparse.ArgumentParser:
         help="seconds to wait for the dask scheduler (default: 30)",
     )
     campaign.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
+    campaign.add_argument(
+        "--resume",
+        action="store_true",
+        help=f"continue an interrupted campaign from the runs kept in DIR/{JOURNAL_NAME} "
+        "(same file, --trials and --out)",
+    )
     campaign.add_argument("--quiet", action="store_true", help="print nothing on success")
     campaign.set_defaults(handler=_cmd_campaign)
 
@@ -563,4 +583,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except OSError as err:
         where = err.filename if err.filename else "output"
         return _error(f"{where}: {err.strerror or err}")
+    except KeyboardInterrupt:  # Ctrl-C: one line and the shell's code for SIGINT
+        print("fsvs: interrupted", file=sys.stderr)
+        return 130
     return code

@@ -20,7 +20,12 @@ from pathlib import Path
 from typing import Any, Mapping, Optional, Union
 
 from .._fsvs import CameraError, CameraIntrinsics
-from .limits import MIN_CONTOUR_POINTS
+from .limits import (
+    MAX_ITERATIONS,
+    MAX_TARGET_POINTS,
+    MAX_TRAJECTORY_POINTS,
+    MIN_CONTOUR_POINTS,
+)
 from .methods import (
     ADAPTIVE_GAIN_METHODS,
     CORRESPONDENCES,
@@ -158,7 +163,8 @@ def _parse_target(top: Table) -> Target:
         "n_points",
         100,
         minimum=MIN_CONTOUR_POINTS,
-        what=f"an integer >= {MIN_CONTOUR_POINTS}",
+        maximum=MAX_TARGET_POINTS,
+        what=f"an integer >= {MIN_CONTOUR_POINTS} (at most {MAX_TARGET_POINTS})",
     )
     size = table.number("size", 0.1, minimum=0.0, what="a positive size (metres)")
     seed = table.integer("seed", 0, minimum=0, what="a non-negative integer seed")
@@ -402,7 +408,13 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     dof = _parse_dof(top)
     gain = top.number("gain", 0.5, minimum=0.0, what="a positive gain")
     dt = top.number("dt", 0.04, minimum=0.0, what="a positive time step (seconds)")
-    max_iterations = top.integer("max_iterations", 2000, minimum=1, what="an integer >= 1")
+    max_iterations = top.integer(
+        "max_iterations",
+        2000,
+        minimum=1,
+        maximum=MAX_ITERATIONS,
+        what=f"an integer >= 1 (at most {MAX_ITERATIONS})",
+    )
     tolerance = top.number(
         "tolerance", 1e-5, minimum=0.0, what="a positive RMS error (normalized coordinates)"
     )
@@ -429,6 +441,13 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
 
     camera = parse_camera(top)
     target = _parse_target(top)
+    if target.n_points * (max_iterations + 1) > MAX_TRAJECTORY_POINTS:
+        raise top.error(
+            "max_iterations",
+            f"the trajectory would hold target.n_points x (max_iterations + 1) = "
+            f"{target.n_points * (max_iterations + 1)} image points, at most "
+            f"{MAX_TRAJECTORY_POINTS} (about 2 GB): lower max_iterations or target.n_points",
+        )
     if frequencies is not None and frequencies > target.n_points:
         raise top.error(
             "frequencies",

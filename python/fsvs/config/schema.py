@@ -12,6 +12,8 @@ import math
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence, Union
 
+from .._fsvs import pose_to_matrix
+
 try:
     import tomllib as _toml
 except ModuleNotFoundError:  # Python < 3.11
@@ -125,6 +127,7 @@ class Table:
         default: Any = MISSING,
         *,
         minimum: Optional[int] = None,
+        maximum: Optional[int] = None,
         what: str = "an integer",
     ) -> int:
         value = self.raw(name, default)
@@ -132,7 +135,7 @@ class Table:
             return int(value)
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(name, f"expected {what}, got {type_name(value)}")
-        if minimum is not None and value < minimum:
+        if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
             raise self.error(name, f"expected {what}, got {value}")
         return int(value)
 
@@ -195,6 +198,11 @@ def check_pose(value: Any, fail: Any) -> Pose:
         if not math.isfinite(float(item)):
             raise fail(f"expected {what}, got a non-finite element {item!r}")
         numbers.append(float(item))
+    # the core's rule for a pose (e.g. |theta| <= 1e6 rad), named at this key
+    try:
+        pose_to_matrix(numbers)
+    except ValueError as err:
+        raise fail(str(err)) from None
     return (numbers[0], numbers[1], numbers[2], numbers[3], numbers[4], numbers[5])
 
 
@@ -209,6 +217,8 @@ def read_scenario_dict(path: Union[str, Path]) -> dict[str, Any]:
         raw = Path(path).read_bytes()
     except FileNotFoundError:
         raise ScenarioError(source, None, "no such file") from None
+    except IsADirectoryError:
+        raise ScenarioError(source, None, "is a directory, not a file") from None
     except OSError as err:
         raise ScenarioError(source, None, f"cannot read the file: {err.strerror or err}") from None
     if _toml is None:  # pragma: no cover - depends on the interpreter
@@ -216,7 +226,8 @@ def read_scenario_dict(path: Union[str, Path]) -> dict[str, Any]:
             source, None, "reading TOML needs Python >= 3.11 or the 'tomli' package"
         )
     try:
-        text = raw.decode("utf-8")
+        # utf-8-sig: a UTF-8 byte order mark (some Windows editors write one) is not TOML
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise ScenarioError(source, None, "invalid TOML: the file is not UTF-8 text") from None
     try:

@@ -214,7 +214,11 @@ def make_target(target: Target) -> Array:
         contour = polygon(target.points, n)
     else:
         raise TargetError("shape", f"unknown shape '{shape}'")
-    if not contour_area(contour) > 0.0:
+    try:
+        area = contour_area(contour)
+    except ValueError as err:  # the core's rule: e.g. an area that overflows or underflows
+        raise TargetError("points" if shape == "points" else "size", str(err)) from None
+    if not area > 0.0:
         raise TargetError("shape", "the contour does not have a positive area")
     return contour
 

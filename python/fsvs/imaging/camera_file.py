@@ -198,6 +198,8 @@ def load_camera(path: Union[str, Path]) -> CameraFile:
     and the key.
     """
     p = Path(path)
+    if p.is_dir():
+        raise CameraFileError(p, None, "is a directory, not a camera file")
     if p.suffix.lower() == ".toml":
         return _load_camera_toml(p)
     return _load_camera_opencv(p)
@@ -212,13 +214,20 @@ def camera_tuple(
     return intrinsics, int(width), int(height)
 
 
-def read_image(path: Union[str, Path]) -> npt.NDArray[np.uint8]:
-    """A grayscale uint8 image from a file (``cv2.imread``); :class:`ImageReadError` if not."""
+def read_image(path: Union[str, Path]) -> npt.NDArray[Union[np.uint8, np.uint16]]:
+    """A grayscale image from a file (``cv2.imread``) at its full depth: ``uint8``, or
+    ``uint16`` for a 16-bit file (e.g. a machine-vision camera's 12-bit data), which
+    the extraction takes as it is; :class:`ImageReadError` if it cannot be read."""
     cv2 = require_cv2()
     p = Path(path)
+    if p.is_dir():
+        raise ImageReadError(p, "is a directory, not an image file")
     if not p.is_file():
         raise ImageReadError(p, "no such file")
-    image = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
+    image = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE | cv2.IMREAD_ANYDEPTH)
     if image is None:
         raise ImageReadError(p, "cannot read the file as an image (PNG, JPEG, TIFF, ...)")
-    return np.asarray(image, dtype=np.uint8)
+    image = np.asarray(image)
+    if image.dtype not in (np.uint8, np.uint16):  # e.g. a float TIFF: 8 bits as before
+        image = np.asarray(cv2.imread(str(p), cv2.IMREAD_GRAYSCALE), dtype=np.uint8)
+    return image

@@ -26,6 +26,15 @@ if TYPE_CHECKING:
 Array = npt.NDArray[np.float64]
 
 
+#: The scenario keys of the core's parameters that the sensor passes on (an error's
+#: ``parameter``): an option out of the core's range is the scenario's error there.
+SCENARIO_KEYS = {
+    "blur_sigma": "image.blur_sigma",
+    "smooth_sigma": "image.smooth_sigma",
+    "size": "camera",  # width x height beyond fsvs.MAX_RENDER_PIXELS
+}
+
+
 class ImageSensor:
     """Renders the scenario's target and extracts its contour (``features = "image"``).
 

@@ -271,3 +271,20 @@ def atomic_write(path: Path, write: Callable[[Any], Any]) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def gain_record(
+    scenario: Scenario, last_applied: Optional[float]
+) -> Union[float, dict[str, Optional[float]]]:
+    """The result's ``gain``: the constant gain, or the adaptive gain's parameters and
+    ``last_applied``, the gain the law applied at its last step (None: no step, or a
+    law without ``applied_gain``)."""
+    if scenario.adaptive_gain is None:
+        return float(scenario.gain)
+    at_zero, at_infinity, slope_at_zero = scenario.adaptive_gain
+    return {
+        "at_zero": float(at_zero),
+        "at_infinity": float(at_infinity),
+        "slope_at_zero": float(slope_at_zero),
+        "last_applied": last_applied,
+    }

@@ -30,13 +30,14 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, Optional, Union
+from typing import Any, Optional
 
 import numpy as np
 import numpy.typing as npt
 
 from .._fsvs import (
     ContourRegistration,
+    contour_area,
     pose_to_matrix,
     project_points,
 )
@@ -59,7 +60,7 @@ from ..geometry import (
 from .laws import LAWS, build_law, method_error
 from .metrics import camera_path, path_arrays, path_sample, shift_summary
 from .progress import progress_bar
-from .result import Measurement, SimulationResult, Status, StepRecord
+from .result import Measurement, SimulationResult, Status, StepRecord, gain_record
 
 Array = npt.NDArray[np.float64]
 
@@ -124,7 +125,12 @@ class Simulator:
         #: the side of the target plane the desired camera is on (+1/-1); a camera on the
         #: other side has lost the target (set after the desired view is measured).
         self._front_side: Optional[float] = None
-        desired = self.measure_pose(self.cdMo)
+        try:
+            desired = self.measure_pose(self.cdMo)
+            if desired.visible:  # the core's rule: the desired view encloses an area
+                contour_area(desired.points)
+        except ValueError as err:  # e.g. a depth the projection or the contour cannot take
+            raise ScenarioError(scenario.source, "desired.cMo", str(err)) from None
         if not desired.visible:
             raise ScenarioError(
                 scenario.source,
@@ -299,11 +305,15 @@ class Simulator:
                 from .._fsvs import ImageError
                 from ..geometry import plane_depths
                 from ..imaging.extract import anchor_contour
+                from ..imaging.sensor import SCENARIO_KEYS
 
                 rng = self.rng if noise else None
                 try:
                     outline = self.sensor.measure(cMo, self.contour, rng)
                 except ImageError as err:
+                    key = SCENARIO_KEYS.get(err.parameter or "")
+                    if key is not None:  # an option (or image size) the core refused
+                        raise ScenarioError(self.scenario.source, key, str(err)) from None
                     visible, reason = False, f"contour extraction failed: {err}"
                 else:
                     # the metrics' listing (the image of target point 0) ...
@@ -582,7 +592,7 @@ class Simulator:
                 if twin
                 else None
             ),
-            gain=self._gain_record(),
+            gain=gain_record(s, self._last_gain),
             scenario=s,
         )
 
@@ -590,20 +600,6 @@ class Simulator:
         """The gain the law applied at its last call (``applied_gain``), None if it has none."""
         value = getattr(self.law, "applied_gain", None)
         return None if value is None else float(value)
-
-    def _gain_record(self) -> Union[float, dict[str, Optional[float]]]:
-        """The result's ``gain``: the constant gain, or the adaptive gain's parameters
-        and the last applied value."""
-        s = self.scenario
-        if s.adaptive_gain is None:
-            return float(s.gain)
-        at_zero, at_infinity, slope_at_zero = s.adaptive_gain
-        return {
-            "at_zero": float(at_zero),
-            "at_infinity": float(at_infinity),
-            "slope_at_zero": float(slope_at_zero),
-            "last_applied": self._last_gain,
-        }
 
 
 def simulate(scenario: Scenario, progress: bool = False) -> SimulationResult:
