@@ -248,15 +248,6 @@ BAD: list[tuple[str, Any, str, str]] = [
         "not both",
     ),
     (
-        "adaptive for straight-line",
-        lambda d: (
-            _set(d, "method", "straight-line"),
-            _set(d, "adaptive_gain", {"at_zero": 0.1, "at_infinity": 0.5, "slope_at_zero": 2}),
-        ),
-        "adaptive_gain",
-        "only allowed",
-    ),
-    (
         "adaptive missing key",
         lambda d: _set(d, "adaptive_gain", {"at_zero": 0.1, "at_infinity": 1}),
         "adaptive_gain.slope_at_zero",

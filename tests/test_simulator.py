@@ -607,3 +607,33 @@ def test_status_is_a_str_enum_written_as_its_value() -> None:
     assert f"{result.status}" == str(result.status) == "max_iterations"
     assert json.loads(json.dumps(result.to_dict()))["status"] == "max_iterations"
     assert Status("error") is Status.ERROR
+
+
+ADAPTIVE_CASES = [
+    ("straight-line", {}),
+    ("pbvs", {}),
+    ("moments", {}),
+    ("path-following", {"path": {"waypoints": [[0.01, 0.0, -0.05, 0.0, 0.0, 5.0]]}}),
+    ("correspondence-free", {"features": "image", "max_iterations": 40}),
+]
+
+
+@pytest.mark.parametrize(("method", "extra"), ADAPTIVE_CASES, ids=[c[0] for c in ADAPTIVE_CASES])
+def test_every_method_takes_an_adaptive_gain(method: str, extra: dict[str, Any]) -> None:
+    """The core applies a constant or an adaptive gain for every law (docs/conventions.md):
+    a flat schedule (lambda_0 = lambda_inf) runs exactly the constant-gain run, and a real
+    one applies a gain between its two ends."""
+    base = make(**{"method": method, "max_iterations": 60, **extra})
+    constant = simulate(scenario_from_dict(base))
+    flat = copy.deepcopy(base)
+    flat.pop("gain")
+    flat["adaptive_gain"] = {"at_zero": 0.5, "at_infinity": 0.5, "slope_at_zero": 3.0}
+    flat_run = simulate(scenario_from_dict(flat))
+    np.testing.assert_array_equal(flat_run.poses, constant.poses)
+    assert flat_run.to_dict()["gain"]["last_applied"] == 0.5
+    real = copy.deepcopy(flat)
+    real["adaptive_gain"] = {"at_zero": 2.0, "at_infinity": 0.5, "slope_at_zero": 30.0}
+    result = simulate(scenario_from_dict(real))
+    applied = result.to_dict()["gain"]["last_applied"]
+    assert 0.5 < applied < 2.0, applied
+    assert not np.array_equal(result.poses, constant.poses)

@@ -18,7 +18,7 @@
 //! * [`laws`]: the control laws (IBVS, Fourier IBVS, correspondence-free IBVS,
 //!   straight-line servo, path following).
 //!
-//! Conventions (fixed by the project's design notes): camera frame x right,
+//! Conventions (docs/conventions.md): camera frame x right,
 //! y down, z forward; normalized coordinates `x = X/Z`, `y = Y/Z`; velocity
 //! screws `(vx, vy, vz, ωx, ωy, ωz)` of the camera in the camera frame (m/s,
 //! rad/s); contours are slices of `[x, y]` points.

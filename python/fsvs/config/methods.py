@@ -14,8 +14,9 @@ METHODS = (
     "pbvs",
     "moments",
 )
-#: Methods whose law takes an ``[adaptive_gain]`` schedule.
-ADAPTIVE_GAIN_METHODS = ("ibvs", "fourier-ibvs", "correspondence-free")
+#: Methods whose law takes an ``[adaptive_gain]`` schedule: every one (the core's servo
+#: base applies a constant or an adaptive gain for every law; docs/conventions.md).
+ADAPTIVE_GAIN_METHODS = METHODS
 #: Where PBVS takes the camera pose: ``contour`` (the registration of the current onto
 #: the desired contour, no correspondence; the default), ``simulator`` (the true pose) or
 #: ``homography`` (the homography of the true point correspondence).

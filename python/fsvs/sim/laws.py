@@ -40,6 +40,9 @@ Depth = Union[float, Array]
 class Law(Protocol):
     """A control law of the core: ``velocity(current, ...)`` -> the (6,) camera screw."""
 
+    #: the gain schedule (None: the constant gain); every law of the core has one
+    adaptive_gain: Optional[AdaptiveGain]
+
     def velocity(self, current: Any, *args: Any, **kwargs: Any) -> Array: ...
 
 
@@ -115,13 +118,6 @@ def _fourier_ibvs(host: LawHost, p: LawSettings) -> Law:
 def _correspondence_free(host: LawHost, p: LawSettings) -> Law:
     s = host.scenario
     if host.sensor is not None:  # features = "image": see docs/images.md
-        if p.adaptive is not None:
-            raise ScenarioError(
-                s.source,
-                "adaptive_gain",
-                "not supported with features = 'image' (the normal-error law "
-                "takes a constant gain)",
-            )
         law: Law = host.sensor.correspondence_free_law(host.listed_desired, p.shifted_depth, p.dof)
         return law
     return CorrespondenceFreeIBVS(
@@ -281,7 +277,10 @@ def build_law(host: LawHost) -> Law:
                 ),
                 estimated=s.correspondence == "estimated",
             )
-            return spec.build(host, settings)
+            law = spec.build(host, settings)
+            if adaptive is not None:  # every law takes the schedule (the core's servo base)
+                law.adaptive_gain = adaptive
+            return law
     except (NotImplementedError, AttributeError) as err:
         raise method_error(s, err) from None
     except ScenarioError:
