@@ -6,22 +6,11 @@ Importing ``fsvs.image_cli`` warns (:class:`DeprecationWarning`); import from
 
 from __future__ import annotations
 
-import warnings
+from .compat import deprecated_module
 
-from .cli.image import (  # noqa: F401 - re-exported
-    TRACK_COLUMNS,
-    TRACK_STAGES,
-    add_commands,
-)
-
-__all__ = [
-    "TRACK_COLUMNS",
-    "TRACK_STAGES",
-    "add_commands",
-]
-
-warnings.warn(
-    "fsvs.image_cli is deprecated; import from fsvs.cli.image",
-    DeprecationWarning,
-    stacklevel=2,
+__getattr__, __dir__, __all__ = deprecated_module(
+    "fsvs.image_cli",
+    "fsvs.cli.image",
+    ("fsvs.cli.image",),
+    "TRACK_COLUMNS TRACK_STAGES add_commands",
 )

@@ -6,49 +6,14 @@ Importing ``fsvs.plots`` warns (:class:`DeprecationWarning`); import from
 
 from __future__ import annotations
 
-import warnings
+from .compat import deprecated_module
 
-from .sim import (  # noqa: F401 - re-exported
-    SimulationResult,
-    invert_pose,
-    segment_distance,
-)
-from .viz import (  # noqa: F401 - re-exported
-    compare_paths,
-    plot_camera_path,
-    plot_error,
-    plot_image_plane,
-    plot_path_following,
-    plot_shift,
-    plot_velocity,
-    plot_velocity_agreement,
-    plot_velocity_residual,
-    plot_weight_heatmap,
-    plot_weight_spread,
-    plot_weights,
-    polyline_deviation,
-    save_figures,
-)
-
-__all__ = [
-    "compare_paths",
-    "plot_camera_path",
-    "plot_error",
-    "plot_image_plane",
-    "plot_path_following",
-    "plot_shift",
-    "plot_velocity",
-    "plot_velocity_agreement",
-    "plot_velocity_residual",
-    "plot_weight_heatmap",
-    "plot_weight_spread",
-    "plot_weights",
-    "polyline_deviation",
-    "save_figures",
-]
-
-warnings.warn(
-    "fsvs.plots is deprecated; import from fsvs.viz",
-    DeprecationWarning,
-    stacklevel=2,
+__getattr__, __dir__, __all__ = deprecated_module(
+    "fsvs.plots",
+    "fsvs.viz",
+    ("fsvs.viz", "fsvs.sim"),
+    "SimulationResult compare_paths invert_pose plot_camera_path plot_error "
+    "plot_image_plane plot_path_following plot_shift plot_velocity "
+    "plot_velocity_agreement plot_velocity_residual plot_weight_heatmap "
+    "plot_weight_spread plot_weights polyline_deviation save_figures segment_distance",
 )

@@ -6,43 +6,12 @@ Importing ``fsvs.targets`` warns (:class:`DeprecationWarning`); import from
 
 from __future__ import annotations
 
-import warnings
+from .compat import deprecated_module
 
-from ._fsvs import (  # noqa: F401 - re-exported
-    contour_area,
-    orient_contour,
-    resample_contour,
-)
-from .config.targets import (  # noqa: F401 - re-exported
-    TargetError,
-    blob,
-    blob_coefficients,
-    circle,
-    ellipse,
-    flower,
-    make_target,
-    object_points,
-    polygon,
-    rectangle,
-    star,
-)
-
-__all__ = [
-    "TargetError",
-    "blob",
-    "blob_coefficients",
-    "circle",
-    "ellipse",
-    "flower",
-    "make_target",
-    "object_points",
-    "polygon",
-    "rectangle",
-    "star",
-]
-
-warnings.warn(
-    "fsvs.targets is deprecated; import from fsvs.config.targets",
-    DeprecationWarning,
-    stacklevel=2,
+__getattr__, __dir__, __all__ = deprecated_module(
+    "fsvs.targets",
+    "fsvs.config.targets",
+    ("fsvs.config.targets", "fsvs._fsvs"),
+    "TargetError blob blob_coefficients circle contour_area ellipse flower make_target "
+    "object_points orient_contour polygon rectangle resample_contour star",
 )
