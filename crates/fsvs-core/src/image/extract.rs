@@ -124,8 +124,8 @@ pub struct Outline {
     pub refined: f64,
 }
 
-/// Reusable state of the extraction: histograms, runs, the smoothing buffers and
-/// the FFT plans of the contour smoothing.
+/// Reusable state of the extraction: histograms, runs, the smoothing buffers, the
+/// kernel and the FFT plans of the contour smoothing.
 pub struct ContourExtractor {
     levels: LevelEstimator,
     regions: RegionFinder,
@@ -133,6 +133,8 @@ pub struct ContourExtractor {
     scratch: Vec<f32>,
     fft: FftPlanner<f64>,
     spectrum: Vec<Complex64>,
+    kernel: Vec<f64>,
+    ring: Vec<Point2>,
 }
 
 impl Default for ContourExtractor {
@@ -144,6 +146,8 @@ impl Default for ContourExtractor {
             scratch: Vec::new(),
             fft: FftPlanner::new(),
             spectrum: Vec::new(),
+            kernel: Vec::new(),
+            ring: Vec::new(),
         }
     }
 }
@@ -216,10 +220,12 @@ impl<T: Sample> Field<'_, T> {
     fn sample(&self, x: f64, y: f64) -> f64 {
         // Inside the image (the usual case) `floor` is the truncation and no clamping
         // is needed; the arithmetic is the same as on the border path.
+        // (Conversions through `i64`: `f64 ↔ u64` takes several instructions on x86-64.)
         if x >= 0.0 && y >= 0.0 {
-            let (x0, y0) = (x as usize, y as usize);
+            let (xi, yi) = (x as i64, y as i64);
+            let (x0, y0) = (xi as usize, yi as usize);
             if x0 + 1 < self.w && y0 + 1 < self.h {
-                let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+                let (fx, fy) = (x - xi as f64, y - yi as f64);
                 let (r0, r1) = (self.view.row(y0), self.view.row(y0 + 1));
                 let (a, b) = (&r0[x0..x0 + 2], &r1[x0..x0 + 2]);
                 let top = f64::from(a[0].to_f32()) * (1.0 - fx) + f64::from(a[1].to_f32()) * fx;
@@ -228,6 +234,19 @@ impl<T: Sample> Field<'_, T> {
             }
         }
         self.sample_border(x, y)
+    }
+
+    /// [`Self::sample`] at `0 ≤ x < w − 1`, `0 ≤ y < h − 1` (no border handling).
+    #[inline(always)]
+    fn sample_inside(&self, x: f64, y: f64) -> f64 {
+        let (xi, yi) = (x as i64, y as i64);
+        let (x0, y0) = (xi as usize, yi as usize);
+        let (fx, fy) = (x - xi as f64, y - yi as f64);
+        let (r0, r1) = (self.view.row(y0), self.view.row(y0 + 1));
+        let (a, b) = (&r0[x0..x0 + 2], &r1[x0..x0 + 2]);
+        let top = f64::from(a[0].to_f32()) * (1.0 - fx) + f64::from(a[1].to_f32()) * fx;
+        let bottom = f64::from(b[0].to_f32()) * (1.0 - fx) + f64::from(b[1].to_f32()) * fx;
+        top * (1.0 - fy) + bottom * fy
     }
 
     /// [`Self::sample`] near (or beyond) the image border.
@@ -294,9 +313,10 @@ impl<T: Sample> Field<'_, T> {
     fn gradient(&self, p: Point2) -> [f64; 2] {
         let (xf, yf) = (fast_floor(p[0]), fast_floor(p[1]));
         let (fx, fy) = (p[0] - xf, p[1] - yf);
-        let cx = |i: f64| i.clamp(0.0, (self.w - 1) as f64) as usize;
-        let cy = |i: f64| i.clamp(0.0, (self.h - 1) as f64) as usize;
-        let (x0, x1, y0, y1) = (cx(xf), cx(xf + 1.0), cy(yf), cy(yf + 1.0));
+        let (xi, yi) = (xf as i64, yf as i64);
+        let cx = |i: i64| i.clamp(0, self.w as i64 - 1) as usize;
+        let cy = |i: i64| i.clamp(0, self.h as i64 - 1) as usize;
+        let (x0, x1, y0, y1) = (cx(xi), cx(xi + 1), cy(yi), cy(yi + 1));
         let (a, b, c, d) = (
             self.scharr(x0, y0),
             self.scharr(x1, y0),
@@ -306,37 +326,75 @@ impl<T: Sample> Field<'_, T> {
         bilinear_gradient([a, b, c, d], fx, fy)
     }
 
-    /// The unit gradient at `p`, or `fallback` where it is weaker than `floor`.
-    #[inline]
-    fn normal(&self, p: Point2, fallback: Point2, floor: f64) -> Point2 {
-        unit(self.gradient(p), floor, fallback)
-    }
-
     /// Offset `t` of the mid-level crossing nearest to 0 along `p + t·n`, `t` sampled
     /// every [`CROSSING_STEP`] over `±steps` steps (at most [`MAX_CROSSING_STEPS`]);
     /// `None` without a crossing. Of two crossings equally near, the one at negative
-    /// `t`. The intervals are visited from the middle outwards and each sample is
-    /// read at most once.
+    /// `t`. The intervals are visited from the middle outwards, each new one needing
+    /// one new sample; where the whole segment is inside the image the samples skip
+    /// the border handling (the same values).
     fn crossing(&self, p: Point2, n: Point2, threshold: f64, steps: usize) -> Option<f64> {
         let steps = steps.min(MAX_CROSSING_STEPS);
-        let t = |i: usize| (i as f64 - steps as f64) * CROSSING_STEP;
-        let mut cache = [f64::NAN; 2 * MAX_CROSSING_STEPS + 1];
-        let mut value = |i: usize| {
-            if cache[i].is_nan() {
-                cache[i] = self.sample(p[0] + t(i) * n[0], p[1] + t(i) * n[1]) - threshold;
-            }
-            cache[i]
+        let reach = steps as f64 * CROSSING_STEP;
+        let (rx, ry) = (reach * n[0].abs(), reach * n[1].abs());
+        let inside = p[0] - rx >= 0.0
+            && p[1] - ry >= 0.0
+            && p[0] + rx < (self.w - 1) as f64
+            && p[1] + ry < (self.h - 1) as f64;
+        if inside {
+            self.crossing_with::<true>(p, n, threshold, steps)
+        } else {
+            self.crossing_with::<false>(p, n, threshold, steps)
+        }
+    }
+
+    /// [`Self::crossing`], the samples by [`Self::sample_inside`] when `INSIDE`.
+    #[inline(always)]
+    fn crossing_with<const INSIDE: bool>(
+        &self,
+        p: Point2,
+        n: Point2,
+        threshold: f64,
+        steps: usize,
+    ) -> Option<f64> {
+        // (small integers: through i32, the cheap conversion; the same values)
+        let t = |i: usize| (f64::from(i as i32) - f64::from(steps as i32)) * CROSSING_STEP;
+        let at = |i: usize| {
+            let (x, y) = (p[0] + t(i) * n[0], p[1] + t(i) * n[1]);
+            let v = if INSIDE {
+                self.sample_inside(x, y)
+            } else {
+                self.sample(x, y)
+            };
+            v - threshold
         };
         // interval i joins samples i and i + 1; intervals steps − 1 and steps are the
-        // two nearest to 0
-        for k in 0..steps {
-            for i in [steps - 1 - k, steps + k] {
-                let (a, b) = (value(i), value(i + 1));
-                if a == 0.0 || a * b < 0.0 {
-                    let frac = if a == b { 0.0 } else { a / (a - b) };
-                    return Some(t(i) + frac * CROSSING_STEP);
-                }
+        // two nearest to 0, then steps − 1 − k and steps + k
+        let found = |i: usize, a: f64, b: f64| {
+            if a == 0.0 || a * b < 0.0 {
+                let frac = if a == b { 0.0 } else { a / (a - b) };
+                Some(t(i) + frac * CROSSING_STEP)
+            } else {
+                None
             }
+        };
+        let (mut left, mut right) = (at(steps), 0.0);
+        let mut middle = left;
+        for k in 0..steps {
+            let i = steps - 1 - k;
+            let a = at(i);
+            if let Some(t) = found(i, a, left) {
+                return Some(t);
+            }
+            left = a;
+            let i = steps + k;
+            let b = at(i + 1);
+            if k > 0 {
+                middle = right;
+            }
+            if let Some(t) = found(i, middle, b) {
+                return Some(t);
+            }
+            right = b;
         }
         None
     }
@@ -356,20 +414,30 @@ impl<T: Sample> Field<'_, T> {
     /// One integral step at `p`: the unit gradient `n` (none weaker than `floor`:
     /// `p` stays), the offset `t` of [`Self::integral_offset`], and `p + t·n` when
     /// `|t| ≤ 0.5`. Away from the image border the pixels around `p` are read once
-    /// into a [`Patch`] (the same arithmetic, the same result).
-    fn integral_move(&self, p: Point2, floor: f64, dark: f64, bright: f64) -> Point2 {
-        let patch = Patch::around(self, p);
-        let g = match &patch {
-            Some(patch) => patch.gradient(p),
-            None => self.gradient(p),
+    /// into `patch` (kept for the next step when it covers its point).
+    #[inline]
+    fn integral_move(
+        &self,
+        p: Point2,
+        patch: &mut Patch,
+        floor: f64,
+        dark: f64,
+        bright: f64,
+    ) -> Point2 {
+        let inside = patch.load(self, p);
+        let g = if inside {
+            patch.gradient(p)
+        } else {
+            self.gradient(p)
         };
         let n = unit(g, floor, [0.0, 0.0]);
         if n[0] * n[0] + n[1] * n[1] <= 0.25 {
             return p;
         }
-        let t = match &patch {
-            Some(patch) => patch.integral_offset(p, n, dark, bright),
-            None => self.integral_offset(p, n, dark, bright),
+        let t = if inside {
+            patch.integral_offset(p, n, dark, bright)
+        } else {
+            self.integral_offset(p, n, dark, bright)
         };
         if t.abs() <= 0.5 {
             [p[0] + t * n[0], p[1] + t * n[1]]
@@ -380,11 +448,12 @@ impl<T: Sample> Field<'_, T> {
 }
 
 /// `v.floor()`, by truncation for `0 ≤ v < 10¹⁵` (the usual case: no library call on
-/// x86-64 without SSE4.1).
+/// x86-64 without SSE4.1; through `i64`, one instruction each way, where `u64` takes
+/// several).
 #[inline(always)]
 fn fast_floor(v: f64) -> f64 {
     if (0.0..1e15).contains(&v) {
-        (v as u64) as f64
+        (v as i64) as f64
     } else {
         v.floor()
     }
@@ -408,7 +477,10 @@ const PROFILE_HALF: f64 = 1.5;
 /// piece's middle, `A = v00`, `B = v10 − v00`, `C = v01 − v00`,
 /// `D = v11 − v10 − v01 + v00`). `cell(i, j)` gives the corners of the cell whose
 /// top-left pixel is `(i, j)`.
-#[inline]
+///
+/// The cells are walked along the segment (a 2-D DDA): two floors at the start, then
+/// each cut moves the cell by one column or row (at most 3 + 3 cuts, 7 pieces).
+#[inline(always)]
 fn profile_offset(
     p: Point2,
     n: Point2,
@@ -417,62 +489,75 @@ fn profile_offset(
     cell: impl Fn(i64, i64) -> [f64; 4],
 ) -> f64 {
     const W: f64 = PROFILE_HALF;
-    // The cuts of each axis, increasing in t: where p + t·n crosses an integer
-    // coordinate strictly inside (−W, W) (at most 3 per axis: the coordinate spans
-    // at most 2W = 3 pixels), then the two lists merged between the ends.
-    let mut axis_cuts = [[0.0f64; 4]; 2];
-    let mut counts = [0usize; 2];
+    // Per axis: the cuts, where p + t·n crosses an integer coordinate `k` strictly
+    // inside the segment, `t = (k − p)/n`, in increasing t (the coordinate spans at
+    // most 2W = 3 pixels: at most 3 cuts); the cell at t = −W and its step per cut.
+    let mut next = [f64::INFINITY; 2]; // t of the next cut
+    let mut k = [0.0f64; 2]; // its integer coordinate
+    let mut dk = [0.0f64; 2]; // ±1: the next cut's coordinate
+    let mut left = [0u32; 2]; // cuts still to come
+    let mut inv = [0.0f64; 2];
+    let mut at = [0i64; 2]; // the current cell
+    let mut step = [0i64; 2];
     for axis in 0..2 {
         let (pc, nc) = (p[axis], n[axis]);
         if nc.abs() < 1e-12 {
+            at[axis] = fast_floor(pc) as i64;
             continue;
         }
-        let inv = 1.0 / nc;
         let (lo, hi) = (pc - W * nc.abs(), pc + W * nc.abs());
-        let mut k = fast_floor(lo) + 1.0;
-        let list = &mut axis_cuts[axis];
-        let mut m = 0;
-        while k < hi && m < list.len() {
-            list[m] = (k - pc) * inv;
+        let below = fast_floor(lo);
+        let mut m = 0u32;
+        let mut kk = below + 1.0;
+        while kk < hi && m < 4 {
             m += 1;
-            k += 1.0;
+            kk += 1.0;
         }
-        if nc < 0.0 {
-            list[..m].reverse();
-        }
-        counts[axis] = m;
-    }
-    let mut cuts = [0.0f64; 10];
-    cuts[0] = -W;
-    let (mut m, mut a, mut b) = (1, 0, 0);
-    while a < counts[0] || b < counts[1] {
-        let take_x = b >= counts[1] || (a < counts[0] && axis_cuts[0][a] <= axis_cuts[1][b]);
-        cuts[m] = if take_x {
-            a += 1;
-            axis_cuts[0][a - 1]
+        inv[axis] = 1.0 / nc;
+        left[axis] = m;
+        // increasing coordinate for n > 0 (cells below, below + 1, …), decreasing from
+        // the top for n < 0 (cells below + m, …, below)
+        let (first_cell, first_cut, s) = if nc > 0.0 {
+            (below, below + 1.0, 1)
         } else {
-            b += 1;
-            axis_cuts[1][b - 1]
+            (below + f64::from(m), below + f64::from(m), -1)
         };
-        m += 1;
-    }
-    cuts[m] = W;
-    m += 1;
-    let cuts = &cuts[..m];
-    let mut total = 0.0;
-    for k in 0..cuts.len() - 1 {
-        let (t0, t1) = (cuts[k], cuts[k + 1]);
-        let d = t1 - t0;
-        if !(d > 0.0) {
-            continue;
+        at[axis] = first_cell as i64;
+        step[axis] = s;
+        k[axis] = first_cut;
+        dk[axis] = s as f64;
+        if m > 0 {
+            next[axis] = (first_cut - pc) * inv[axis];
         }
-        let tm = 0.5 * (t0 + t1);
-        let (qx, qy) = (p[0] + tm * n[0], p[1] + tm * n[1]);
-        let (xf, yf) = (fast_floor(qx), fast_floor(qy));
-        let (fx, fy) = (qx - xf, qy - yf);
-        let [v00, v10, v01, v11] = cell(xf as i64, yf as i64);
-        let (b, c, e) = (v10 - v00, v01 - v00, v11 - v10 - v01 + v00);
-        total += d * (v00 + b * fx + c * fy + e * (fx * fy + n[0] * n[1] * d * d / 12.0));
+    }
+    let nxy = n[0] * n[1];
+    let mut total = 0.0;
+    let mut t0 = -W;
+    loop {
+        let axis = if left[1] == 0 || (left[0] > 0 && next[0] <= next[1]) {
+            0
+        } else {
+            1
+        };
+        let done = left[axis] == 0;
+        let t1 = if done { W } else { next[axis] };
+        let d = t1 - t0;
+        if d > 0.0 {
+            let tm = 0.5 * (t0 + t1);
+            let fx = p[0] + tm * n[0] - at[0] as f64;
+            let fy = p[1] + tm * n[1] - at[1] as f64;
+            let [v00, v10, v01, v11] = cell(at[0], at[1]);
+            let (b, c, e) = (v10 - v00, v01 - v00, v11 - v10 - v01 + v00);
+            total += d * (v00 + b * fx + c * fy + e * (fx * fy + nxy * d * d / 12.0));
+        }
+        if done {
+            break;
+        }
+        t0 = t1;
+        left[axis] -= 1;
+        at[axis] += step[axis];
+        k[axis] += dk[axis];
+        next[axis] = (k[axis] - p[axis]) * inv[axis];
     }
     (total - 2.0 * W * bright) / (dark - bright) - W
 }
@@ -503,72 +588,170 @@ fn unit(g: [f64; 2], floor: f64, fallback: Point2) -> Point2 {
     }
 }
 
-/// The 6×6 pixels `⌊p⌋ − 2 … ⌊p⌋ + 3` (both axes) as `f64`: everything an integral
-/// step at `p` reads (the Scharr stencils of the gradient's four pixels and the
-/// cells within 1.5 pixels of `p`).
+/// The 6×6 pixels `⌊p⌋ − 2 … ⌊p⌋ + 3` (both axes) as `f64`, row-major: everything
+/// an integral step at `p` reads (the Scharr stencils of the gradient's four pixels
+/// and the cells within 1.5 pixels of `p`).
 struct Patch {
     ox: usize,
     oy: usize,
-    v: [[f64; 6]; 6],
+    /// Whether `v` holds the pixels (false: not loaded, or near the image border).
+    valid: bool,
+    v: [f64; 36],
 }
 
 impl Patch {
-    /// The patch around `p`, or `None` near the image border.
-    #[inline]
-    fn around<T: Sample>(field: &Field<'_, T>, p: Point2) -> Option<Self> {
-        if !(p[0] >= 2.0 && p[1] >= 2.0) {
-            return None;
+    /// An empty patch.
+    fn new() -> Self {
+        Self {
+            ox: 0,
+            oy: 0,
+            valid: false,
+            v: [0.0; 36],
         }
-        let (x, y) = (p[0] as usize, p[1] as usize);
+    }
+
+    /// Reads the patch around `p` unless it holds it already; false near the image
+    /// border (no patch).
+    #[inline]
+    fn load<T: Sample>(&mut self, field: &Field<'_, T>, p: Point2) -> bool {
+        if !(p[0] >= 2.0 && p[1] >= 2.0) {
+            self.valid = false;
+            return false;
+        }
+        let (x, y) = (p[0] as i64 as usize, p[1] as i64 as usize);
         if x + 3 >= field.w || y + 3 >= field.h {
-            return None;
+            self.valid = false;
+            return false;
         }
         let (ox, oy) = (x - 2, y - 2);
-        let mut v = [[0.0; 6]; 6];
-        for (r, out) in v.iter_mut().enumerate() {
+        if self.valid && (ox, oy) == (self.ox, self.oy) {
+            return true;
+        }
+        for (r, out) in self.v.chunks_exact_mut(6).enumerate() {
             let row = &field.view.row(oy + r)[ox..ox + 6];
             for (o, s) in out.iter_mut().zip(row) {
                 *o = f64::from(s.to_f32());
             }
         }
-        Some(Self { ox, oy, v })
+        (self.ox, self.oy, self.valid) = (ox, oy, true);
+        true
     }
 
-    /// [`Field::scharr`] at the pixel `(x, y)` (global indices, inside the patch).
-    #[inline(always)]
-    fn scharr(&self, x: usize, y: usize) -> [f64; 2] {
-        let (c, r) = (x - self.ox, y - self.oy);
-        let (a, b, d) = (&self.v[r - 1], &self.v[r], &self.v[r + 1]);
-        let gx = 3.0 * (a[c + 1] - a[c - 1])
-            + 10.0 * (b[c + 1] - b[c - 1])
-            + 3.0 * (d[c + 1] - d[c - 1]);
-        let gy = 3.0 * (d[c - 1] - a[c - 1]) + 10.0 * (d[c] - a[c]) + 3.0 * (d[c + 1] - a[c + 1]);
-        [gx / 32.0, gy / 32.0]
-    }
-
-    /// [`Field::gradient`] at `p` (the patch's centre point).
+    /// [`Field::gradient`] at `p`, the point the patch was loaded for (`⌊p⌋` is the
+    /// patch pixel (2, 2)). The bilinear interpolation of the four Scharr stencils
+    /// is one separable 4×4 stencil,
+    /// `32·gx = Σ_r wy_r·((1 − fx)·(v[r][3] − v[r][1]) + fx·(v[r][4] − v[r][2]))`
+    /// over the rows `r = 1…4` with
+    /// `wy = [3(1 − fy), 10(1 − fy) + 3fy, 3(1 − fy) + 10fy, 3fy]`, and `gy` the
+    /// same with rows and columns swapped (the same gradient up to rounding).
     #[inline]
     fn gradient(&self, p: Point2) -> [f64; 2] {
-        let (x0, y0) = (p[0] as usize, p[1] as usize);
-        let (fx, fy) = (p[0] - x0 as f64, p[1] - y0 as f64);
-        let (a, b, c, d) = (
-            self.scharr(x0, y0),
-            self.scharr(x0 + 1, y0),
-            self.scharr(x0, y0 + 1),
-            self.scharr(x0 + 1, y0 + 1),
-        );
-        bilinear_gradient([a, b, c, d], fx, fy)
+        let (xi, yi) = (p[0] as i64, p[1] as i64);
+        let (fx, fy) = (p[0] - xi as f64, p[1] - yi as f64);
+        let (gx, gy) = (1.0 - fx, 1.0 - fy);
+        let v = |r: usize, c: usize| self.v[6 * r + c];
+        let weights = |f: f64, g: f64| [3.0 * g, 10.0 * g + 3.0 * f, 3.0 * g + 10.0 * f, 3.0 * f];
+        let (wx, wy) = (weights(fx, gx), weights(fy, gy));
+        let (mut sx, mut sy) = (0.0, 0.0);
+        for k in 0..4 {
+            let i = k + 1;
+            sx += wy[k] * (gx * (v(i, 3) - v(i, 1)) + fx * (v(i, 4) - v(i, 2)));
+            sy += wx[k] * (gy * (v(3, i) - v(1, i)) + fy * (v(4, i) - v(2, i)));
+        }
+        [sx / 32.0, sy / 32.0]
     }
 
-    /// [`Field::integral_offset`] from the patch.
+    /// [`profile_offset`] from the patch, without branches: the cuts of both axes
+    /// (3 each, the missing ones at `W`) sorted by a 6-input network, then the 7
+    /// pieces between `−W`, the cuts and `W`, each in the cell of its middle (the
+    /// empty pieces at `W` add nothing). The same integral up to rounding.
     #[inline]
     fn integral_offset(&self, p: Point2, n: Point2, dark: f64, bright: f64) -> f64 {
-        profile_offset(p, n, dark, bright, |i, j| {
-            let (c, r) = ((i - self.ox as i64) as usize, (j - self.oy as i64) as usize);
-            let (a, b) = (&self.v[r], &self.v[r + 1]);
-            [a[c], a[c + 1], b[c], b[c + 1]]
-        })
+        const W: f64 = PROFILE_HALF;
+        let mut cuts = [W; 6];
+        for axis in 0..2 {
+            let (pc, nc) = (p[axis], n[axis]);
+            let a = nc.abs();
+            if a < 1e-12 {
+                continue;
+            }
+            let inv = 1.0 / nc;
+            // the integer coordinates strictly inside (pc − W·a, pc + W·a), from the
+            // end at t = −W on: upwards from ⌊lo⌋ + 1 for n > 0, downwards from the
+            // largest integer below hi for n < 0
+            let (first, step) = if nc > 0.0 {
+                (floor_small(pc - W * a).0 + 1.0, 1.0)
+            } else {
+                let hi = pc + W * a;
+                let f = floor_small(hi).0;
+                (if f < hi { f } else { f - 1.0 }, -1.0)
+            };
+            let t0 = (first - pc) * inv;
+            let dt = step * inv;
+            for i in 0..3 {
+                let t = t0 + dt * i as f64;
+                cuts[3 * axis + i] = if t < W { t } else { W };
+            }
+        }
+        let c = sort6(cuts);
+        let b = [-W, c[0], c[1], c[2], c[3], c[4], c[5], W];
+        let (ox, oy) = (self.ox as f64, self.oy as f64);
+        let nxy = n[0] * n[1] / 12.0;
+        let mut total = 0.0;
+        for k in 0..7 {
+            let (t0, t1) = (b[k], b[k + 1]);
+            let d = t1 - t0;
+            let tm = 0.5 * (t0 + t1);
+            // patch coordinates of the middle: within 0.5 … 5.5 (|t| ≤ 1.5)
+            let (fx, cx) = floor_small(p[0] + tm * n[0] - ox);
+            let (fy, cy) = floor_small(p[1] + tm * n[1] - oy);
+            let (fx, fy) = (p[0] + tm * n[0] - ox - fx, p[1] + tm * n[1] - oy - fy);
+            let at = (cy * 6 + cx).min(28) as usize;
+            let c = &self.v[at..at + 8];
+            let (v00, v10, v01, v11) = (c[0], c[1], c[6], c[7]);
+            let (bb, cc, e) = (v10 - v00, v01 - v00, v11 - v10 - v01 + v00);
+            total += d * (v00 + bb * fx + cc * fy + e * (fx * fy + nxy * d * d));
+        }
+        (total - 2.0 * W * bright) / (dark - bright) - W
     }
+}
+
+/// `(⌊v⌋, ⌊v⌋ as an integer)` for `|v| < 2³¹` without a library call or a saturating
+/// conversion: `v − ½ + 1.5·2⁵²` rounds to the integer `⌊v⌋` (ties to even: at an
+/// integer `v` possibly `v − 1`, where `v − ⌊v⌋ = 1` gives the same bilinear value)
+/// and holds it in its low mantissa bits.
+#[inline(always)]
+fn floor_small(v: f64) -> (f64, i64) {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵²
+    let r = (v - 0.5) + MAGIC;
+    (r - MAGIC, i64::from(r.to_bits() as u32 as i32))
+}
+
+/// The 6 values sorted (an optimal 12-comparator network of branch-free
+/// `minsd`/`maxsd`; no NaN).
+#[inline(always)]
+fn sort6(v: [f64; 6]) -> [f64; 6] {
+    let [mut a, mut b, mut c, mut d, mut e, mut f] = v;
+    macro_rules! cmp {
+        ($x:ident, $y:ident) => {
+            let (lo, hi) = if $x < $y { ($x, $y) } else { ($y, $x) };
+            $x = lo;
+            $y = hi;
+        };
+    }
+    cmp!(a, f);
+    cmp!(b, d);
+    cmp!(c, e);
+    cmp!(b, c);
+    cmp!(d, e);
+    cmp!(a, d);
+    cmp!(c, f);
+    cmp!(a, b);
+    cmp!(c, d);
+    cmp!(e, f);
+    cmp!(b, c);
+    cmp!(d, e);
+    [a, b, c, d, e, f]
 }
 
 /// `points` without the vertices that repeat their successor (closed, 1e-6 pixels).
@@ -770,13 +953,22 @@ impl ContourExtractor {
             let floor = 0.02 * (bright - dark);
             let fallback = geometric_normals(&points);
             let mut ok = vec![false; points.len()];
-            for (i, p) in points.iter_mut().enumerate() {
-                let n1 = field.normal(*p, fallback[i], floor);
+            let mut patch = Patch::new();
+            for (i, (p, q)) in points.iter_mut().zip(&boundary).enumerate() {
+                // at a pixel centre the bilinear gradient is that pixel's (the border
+                // pixels are inside the image: checked above)
+                let g = field.scharr(q[0] as usize, q[1] as usize);
+                let n1 = unit(g, floor, fallback[i]);
                 let Some(t1) = field.crossing(*p, n1, threshold, 20) else {
                     continue;
                 };
                 let first = [p[0] + t1 * n1[0], p[1] + t1 * n1[1]];
-                let n2 = field.normal(first, n1, floor);
+                let g2 = if patch.load(&field, first) {
+                    patch.gradient(first)
+                } else {
+                    field.gradient(first)
+                };
+                let n2 = unit(g2, floor, n1);
                 match field.crossing(first, n2, threshold, 8) {
                     Some(t2) => {
                         *p = [first[0] + t2 * n2[0], first[1] + t2 * n2[1]];
@@ -813,11 +1005,12 @@ impl ContourExtractor {
                     })?;
                     usable = vec![true; points.len()];
                 }
-                for _ in 0..2 {
-                    for (p, &u) in points.iter_mut().zip(&usable) {
-                        if u {
-                            *p = field.integral_move(*p, floor, dark, bright);
-                        }
+                // the two steps of each vertex in turn (a vertex's steps depend on
+                // nothing but its own position)
+                for (p, &u) in points.iter_mut().zip(&usable) {
+                    if u {
+                        let q = field.integral_move(*p, &mut patch, floor, dark, bright);
+                        *p = field.integral_move(q, &mut patch, floor, dark, bright);
                     }
                 }
                 if let Some(spacing) = o.spacing {
@@ -855,10 +1048,42 @@ impl ContourExtractor {
     }
 
     /// Circular Gaussian smoothing of a closed polyline along its vertex index
-    /// (`sigma` vertices): `Z_k ← Z_k·exp(−½(2πkσ/n)²)` in the Fourier domain.
+    /// (`sigma` vertices). Up to [`DIRECT_SIGMA`] vertices (the default options: 1
+    /// vertex), the circular convolution with the sampled Gaussian
+    /// `g_j ∝ exp(−j²/(2σ²))`, `|j| ≤ ⌈6σ⌉`, normalized to a sum of 1 (n·(2⌈6σ⌉ + 1)
+    /// multiply-adds per coordinate); wider, or on a contour of fewer than 4⌈6σ⌉
+    /// vertices, in the Fourier domain: `Z_k ← Z_k·exp(−½(2πkσ/n)²)`. The two differ
+    /// by the aliasing of the sampled kernel near the vertex rate (the gain at
+    /// `k = n/2`: 0.014 instead of 0.007 for σ = 1), well below 10⁻³ pixels here.
     fn smooth_closed(&mut self, points: &mut [Point2], sigma: f64) {
         let n = points.len();
         if n == 0 {
+            return;
+        }
+        let radius = (6.0 * sigma).ceil() as usize;
+        if sigma <= DIRECT_SIGMA && 4 * radius <= n {
+            self.kernel.clear();
+            let scale = -0.5 / (sigma * sigma);
+            self.kernel.extend((0..=2 * radius).map(|i| {
+                let j = i as f64 - radius as f64;
+                (scale * j * j).exp()
+            }));
+            let sum: f64 = self.kernel.iter().sum();
+            self.kernel.iter_mut().for_each(|g| *g /= sum);
+            // the contour with `radius` vertices of wrap-around either side
+            self.ring.clear();
+            self.ring.extend_from_slice(&points[n - radius..]);
+            self.ring.extend_from_slice(points);
+            self.ring.extend_from_slice(&points[..radius]);
+            for (i, p) in points.iter_mut().enumerate() {
+                let window = &self.ring[i..i + 2 * radius + 1];
+                let (mut x, mut y) = (0.0, 0.0);
+                for (q, g) in window.iter().zip(&self.kernel) {
+                    x += g * q[0];
+                    y += g * q[1];
+                }
+                *p = [x, y];
+            }
             return;
         }
         self.spectrum.clear();
@@ -880,6 +1105,9 @@ impl ContourExtractor {
         }
     }
 }
+
+/// Widest contour smoothing done by a direct convolution, vertices (beyond: FFT).
+const DIRECT_SIGMA: f64 = 4.0;
 
 /// [`ContourExtractor::extract`] with a fresh extractor.
 pub fn extract_outline<T: Sample>(
@@ -947,6 +1175,100 @@ mod tests {
             for (a, b) in out16.points.iter().zip(&out.points) {
                 assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9);
             }
+        }
+    }
+
+    /// The benches' 640×480 frame (a smooth blob of about 150 px radius, sharp).
+    fn bench_like_frame() -> (Vec<u8>, Vec<Point2>) {
+        let poly: Vec<Point2> = (0..720)
+            .map(|i| {
+                let t = std::f64::consts::TAU * i as f64 / 720.0;
+                let r = 150.0
+                    * (1.0
+                        + 0.2 * (2.0 * t).cos()
+                        + 0.1 * (3.0 * t).sin()
+                        + 0.05 * (5.0 * t).cos());
+                let a = t + 0.35;
+                [331.7 + r * a.cos(), 226.3 + 0.93 * r * a.sin()]
+            })
+            .collect();
+        let image = render_polygons(&[&poly], 640, 480, &RenderOptions::default(), None).unwrap();
+        (image, poly)
+    }
+
+    /// A fixed number of extractions of the benches' frame, for `valgrind
+    /// --tool=callgrind` (instruction counts do not depend on the machine's load):
+    /// `cargo test --release -p fsvs-core --lib -- --ignored extraction_loop`.
+    #[test]
+    #[ignore]
+    fn extraction_loop() {
+        let (image, poly) = bench_like_frame();
+        let view = ImageView::contiguous(&image, 640, 480).unwrap();
+        let mut extractor = ContourExtractor::new();
+        let mut count = 0;
+        for _ in 0..20 {
+            count += extractor
+                .extract(view, &ExtractOptions::default())
+                .unwrap()
+                .points
+                .len();
+        }
+        let out = extractor.extract(view, &ExtractOptions::default()).unwrap();
+        let rms = (out
+            .points
+            .iter()
+            .map(|&q| distance_to(&poly, q).powi(2))
+            .sum::<f64>()
+            / out.points.len() as f64)
+            .sqrt();
+        let bits = out.points.iter().fold(0u64, |h, q| {
+            (h ^ q[0].to_bits() ^ q[1].to_bits().rotate_left(17)).rotate_left(5)
+        });
+        println!(
+            "{} vertices, {} border pixels, {rms:.5} px RMS, bits {bits:016x}",
+            count / 20,
+            out.boundary.len()
+        );
+    }
+
+    #[test]
+    fn the_patch_gradient_and_integral_are_the_pixelwise_ones() {
+        // a pseudo-random 16×16 image, random points (every position in a pixel,
+        // integers and half-integers included) and directions (axis-aligned included)
+        let (w, h) = (16usize, 16usize);
+        let data: Vec<u8> = (0..w * h).map(|i| ((i * 7919 + 13) % 251) as u8).collect();
+        let view = ImageView::contiguous(&data, w, h).unwrap();
+        let field = Field { view, w, h };
+        let mut state = 7u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for trial in 0..2000 {
+            let mut p = [3.0 + 9.0 * next(), 3.0 + 9.0 * next()];
+            if trial % 7 == 0 {
+                p[trial % 2] = p[trial % 2].round();
+            } else if trial % 11 == 0 {
+                p = [p[0].floor() + 0.5, p[1].floor() + 0.5];
+            }
+            let angle = if trial % 5 == 0 {
+                std::f64::consts::FRAC_PI_2 * (trial % 4) as f64
+            } else {
+                std::f64::consts::TAU * next()
+            };
+            let n = [angle.cos(), angle.sin()];
+            let mut patch = Patch::new();
+            assert!(patch.load(&field, p));
+            let (g, want) = (patch.gradient(p), field.gradient(p));
+            assert!((g[0] - want[0]).abs() < 1e-9 && (g[1] - want[1]).abs() < 1e-9);
+            let fast = patch.integral_offset(p, n, 10.0, 240.0);
+            let exact = field.integral_offset(p, n, 10.0, 240.0);
+            assert!(
+                (fast - exact).abs() < 1e-12,
+                "{p:?} {n:?}: {fast} vs {exact}"
+            );
         }
     }
 

@@ -184,18 +184,26 @@ impl LevelEstimator {
         self.counts.clear();
         self.counts.resize(T::LEVELS, 0);
         if T::LEVELS <= 256 {
-            // four interleaved histograms: no store-to-load stall on runs of one value
+            // four interleaved histograms: no store-to-load stall on runs of one value;
+            // a run of 16 equal samples (most of a rendered image, compared 16 at a
+            // time) is counted at once
             let mut part = [[0u32; 256]; 4];
             for y in 0..image.height() {
                 let row = image.row(y);
-                let mut quads = row.chunks_exact(4);
-                for q in &mut quads {
-                    part[0][q[0].index() & 255] += 1;
-                    part[1][q[1].index() & 255] += 1;
-                    part[2][q[2].index() & 255] += 1;
-                    part[3][q[3].index() & 255] += 1;
+                let mut chunks = row.chunks_exact(16);
+                for c in &mut chunks {
+                    if T::same_index(c) {
+                        part[0][c[0].index() & 255] += 16;
+                        continue;
+                    }
+                    for q in c.chunks_exact(4) {
+                        part[0][q[0].index() & 255] += 1;
+                        part[1][q[1].index() & 255] += 1;
+                        part[2][q[2].index() & 255] += 1;
+                        part[3][q[3].index() & 255] += 1;
+                    }
                 }
-                for v in quads.remainder() {
+                for v in chunks.remainder() {
                     part[0][v.index() & 255] += 1;
                 }
             }

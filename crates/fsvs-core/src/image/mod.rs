@@ -72,6 +72,13 @@ pub trait Sample: Copy + Send + Sync + 'static {
     const LEVELS: usize;
     /// The value as a histogram index (integer types; 0 for floats).
     fn index(self) -> usize;
+    /// Whether every sample of `values` has the histogram index of the first (true
+    /// for an empty slice).
+    #[inline]
+    fn same_index(values: &[Self]) -> bool {
+        let first = values.first().map_or(0, |v| v.index());
+        values.iter().fold(0, |diff, v| diff | (v.index() ^ first)) == 0
+    }
 }
 
 impl Sample for u8 {
@@ -84,6 +91,12 @@ impl Sample for u8 {
     #[inline(always)]
     fn index(self) -> usize {
         usize::from(self)
+    }
+    #[inline]
+    fn same_index(values: &[Self]) -> bool {
+        // bytes compared as bytes (xor/or, no early exit: vectorized)
+        let first = values.first().copied().unwrap_or(0);
+        values.iter().fold(0u8, |diff, &v| diff | (v ^ first)) == 0
     }
 }
 
