@@ -239,13 +239,22 @@ impl<T: Sample> Field<'_, T> {
     /// [`Self::sample`] at `0 ≤ x < w − 1`, `0 ≤ y < h − 1` (no border handling).
     #[inline(always)]
     fn sample_inside(&self, x: f64, y: f64) -> f64 {
-        let (xi, yi) = (x as i64, y as i64);
-        let (x0, y0) = (xi as usize, yi as usize);
-        let (fx, fy) = (x - xi as f64, y - yi as f64);
-        let (r0, r1) = (self.view.row(y0), self.view.row(y0 + 1));
-        let (a, b) = (&r0[x0..x0 + 2], &r1[x0..x0 + 2]);
-        let top = f64::from(a[0].to_f32()) * (1.0 - fx) + f64::from(a[1].to_f32()) * fx;
-        let bottom = f64::from(b[0].to_f32()) * (1.0 - fx) + f64::from(b[1].to_f32()) * fx;
+        // ⌊x⌋ by `floor_small` (at an integer x possibly x − 1 with fx = 1: the
+        // same value); the four samples from one slice of the rows y0, y0 + 1
+        let ((xf, xi), (yf, yi)) = (floor_small(x), floor_small(y));
+        let (fx, fy) = (x - xf, y - yf);
+        let stride = self.view.stride;
+        let at = yi as usize * stride + xi as usize;
+        let Some(s) = self.view.data.get(at..at + stride + 2) else {
+            return self.sample(x, y);
+        };
+        let (a0, a1) = (f64::from(s[0].to_f32()), f64::from(s[1].to_f32()));
+        let (b0, b1) = (
+            f64::from(s[stride].to_f32()),
+            f64::from(s[stride + 1].to_f32()),
+        );
+        let top = a0 * (1.0 - fx) + a1 * fx;
+        let bottom = b0 * (1.0 - fx) + b1 * fx;
         top * (1.0 - fy) + bottom * fy
     }
 
@@ -694,23 +703,38 @@ impl Patch {
             }
         }
         let c = sort6(cuts);
-        let b = [-W, c[0], c[1], c[2], c[3], c[4], c[5], W];
-        let (ox, oy) = (self.ox as f64, self.oy as f64);
+        // 8 pieces (the last one empty) in passes over arrays: the arithmetic passes
+        // vectorize, the cell reads are a gather
+        let b = [-W, c[0], c[1], c[2], c[3], c[4], c[5], W, W];
+        let (px, py) = (p[0] - self.ox as f64, p[1] - self.oy as f64);
         let nxy = n[0] * n[1] / 12.0;
-        let mut total = 0.0;
-        for k in 0..7 {
-            let (t0, t1) = (b[k], b[k + 1]);
-            let d = t1 - t0;
-            let tm = 0.5 * (t0 + t1);
+        const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵², as in floor_small
+        let (mut d, mut fx, mut fy, mut cell) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
+        for k in 0..8 {
+            d[k] = b[k + 1] - b[k];
+            let tm = 0.5 * (b[k] + b[k + 1]);
             // patch coordinates of the middle: within 0.5 … 5.5 (|t| ≤ 1.5)
-            let (fx, cx) = floor_small(p[0] + tm * n[0] - ox);
-            let (fy, cy) = floor_small(p[1] + tm * n[1] - oy);
-            let (fx, fy) = (p[0] + tm * n[0] - ox - fx, p[1] + tm * n[1] - oy - fy);
-            let at = (cy * 6 + cx).min(28) as usize;
+            let (qx, qy) = (px + tm * n[0], py + tm * n[1]);
+            let (ix, iy) = (((qx - 0.5) + MAGIC) - MAGIC, ((qy - 0.5) + MAGIC) - MAGIC);
+            fx[k] = qx - ix;
+            fy[k] = qy - iy;
+            // the cell's index in the patch, an exact small integer, in the low bits
+            cell[k] = (iy * 6.0 + ix) + MAGIC;
+        }
+        let (mut v00, mut bx, mut cy, mut e) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
+        for k in 0..8 {
+            let at = (cell[k].to_bits() as u32 as usize).min(28);
             let c = &self.v[at..at + 8];
-            let (v00, v10, v01, v11) = (c[0], c[1], c[6], c[7]);
-            let (bb, cc, e) = (v10 - v00, v01 - v00, v11 - v10 - v01 + v00);
-            total += d * (v00 + bb * fx + cc * fy + e * (fx * fy + nxy * d * d));
+            v00[k] = c[0];
+            bx[k] = c[1] - c[0];
+            cy[k] = c[6] - c[0];
+            e[k] = c[7] - c[1] - c[6] + c[0];
+        }
+        let mut total = 0.0;
+        for k in 0..8 {
+            let dk = d[k];
+            total += dk
+                * (v00[k] + bx[k] * fx[k] + cy[k] * fy[k] + e[k] * (fx[k] * fy[k] + nxy * dk * dk));
         }
         (total - 2.0 * W * bright) / (dark - bright) - W
     }

@@ -192,7 +192,7 @@ impl LevelEstimator {
                 let row = image.row(y);
                 let mut chunks = row.chunks_exact(16);
                 for c in &mut chunks {
-                    if T::same_index(c) {
+                    if T::same_value(c) {
                         part[0][c[0].index() & 255] += 16;
                         continue;
                     }

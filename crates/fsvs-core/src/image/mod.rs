@@ -72,12 +72,14 @@ pub trait Sample: Copy + Send + Sync + 'static {
     const LEVELS: usize;
     /// The value as a histogram index (integer types; 0 for floats).
     fn index(self) -> usize;
-    /// Whether every sample of `values` has the histogram index of the first (true
-    /// for an empty slice).
+    /// Whether every sample of `values` equals the first (true for an empty slice;
+    /// false with a NaN).
     #[inline]
-    fn same_index(values: &[Self]) -> bool {
-        let first = values.first().map_or(0, |v| v.index());
-        values.iter().fold(0, |diff, v| diff | (v.index() ^ first)) == 0
+    fn same_value(values: &[Self]) -> bool {
+        let first = values.first().map_or(0.0, |v| v.to_f32());
+        values
+            .iter()
+            .fold(true, |same, v| same & (v.to_f32() == first))
     }
 }
 
@@ -93,9 +95,17 @@ impl Sample for u8 {
         usize::from(self)
     }
     #[inline]
-    fn same_index(values: &[Self]) -> bool {
-        // bytes compared as bytes (xor/or, no early exit: vectorized)
+    fn same_value(values: &[Self]) -> bool {
         let first = values.first().copied().unwrap_or(0);
+        // 16 bytes as two words against the first byte repeated
+        if let (Some(a), Some(b)) = (values.get(..8), values.get(8..16)) {
+            if let (Ok(a), Ok(b)) = (<[u8; 8]>::try_from(a), <[u8; 8]>::try_from(b)) {
+                if values.len() == 16 {
+                    let f = u64::from(first) * 0x0101_0101_0101_0101;
+                    return ((u64::from_le_bytes(a) ^ f) | (u64::from_le_bytes(b) ^ f)) == 0;
+                }
+            }
+        }
         values.iter().fold(0u8, |diff, &v| diff | (v ^ first)) == 0
     }
 }

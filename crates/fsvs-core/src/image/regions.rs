@@ -134,6 +134,11 @@ impl RegionFinder {
                 // whole chunks in the current state (no early exit: vectorizable)
                 if x + CHUNK <= width {
                     let chunk = &row[x..x + CHUNK];
+                    // a run of one value (most of a rendered image): one test
+                    if T::same_value(chunk) && inside(chunk[0].to_f32()) == state {
+                        x += CHUNK;
+                        continue;
+                    }
                     let same = if state {
                         chunk.iter().fold(true, |acc, v| acc & inside(v.to_f32()))
                     } else {
@@ -424,6 +429,18 @@ mod tests {
             let by_pixel = f.outer_borders(w, h, |x, y| data[y * w + x] < 100);
             let by_rows = f.outer_borders_of(view, |v| v < 100.0);
             assert_eq!(by_pixel, by_rows, "trial {trial}");
+            // floats (the smoothed image), values varying inside a class
+            let floats: Vec<f32> = data
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| f32::from(v) + 0.25 * (i % 3) as f32)
+                .collect();
+            let view = ImageView::contiguous(&floats, w, h).unwrap();
+            assert_eq!(
+                by_pixel,
+                f.outer_borders_of(view, |v| v < 100.0),
+                "trial {trial}"
+            );
         }
     }
 }
