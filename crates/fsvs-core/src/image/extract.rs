@@ -19,12 +19,18 @@
 //!    `t_e = ∫_{−w}^{w} a(t) dt − w` along `g`, `a = (I − bright)/(dark − bright)`,
 //!    `w = 1.5` pixels (exact for a straight edge blurred by any symmetric kernel;
 //!    the integral of the bilinear image is computed exactly, cell by cell),
-//!    and a Gaussian of `contour_sigma` pixels along the contour (in the Fourier
-//!    domain, circular) removes the vertex-to-vertex ripple.
+//!    and a Gaussian of `contour_sigma` pixels along the contour (circular: a
+//!    direct convolution up to 4 vertices of σ, else in the Fourier domain,
+//!    `ContourExtractor::smooth_closed`) removes the vertex-to-vertex ripple.
 //! 6. Orientation: positive shoelace area in pixel coordinates, first vertex kept.
 //!
 //! Bilinear samples read the image with replicated borders; the Scharr stencil
 //! reflects at the border (OpenCV's `BORDER_REFLECT_101`).
+//!
+//! Cost (640×480, a target of about 150 px radius: 888 border pixels, 1970
+//! vertices): the levels and the region scan count runs of 16 equal samples at
+//! once; each integral step reads the 6×6 pixels around its vertex once
+//! (`Patch`, shared by the vertex's two steps) and integrates without branches.
 
 use num_complex::Complex64;
 use rustfft::FftPlanner;
