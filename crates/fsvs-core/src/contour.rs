@@ -272,21 +272,42 @@ fn signed_area_about(points: &[Point2], o: Point2) -> f64 {
 /// Area centroid of the closed polygon:
 /// `c = (1/6A) Σ (p_n + p_{n+1}) (x_n y_{n+1} − x_{n+1} y_n)`.
 ///
+/// Computed about the mean and in coordinates scaled by a power of two of the
+/// extent (exact): the cubic sums neither overflow (from about 1e110) nor fall
+/// into subnormals (below about 1e-110), so the centroid is scale-equivariant
+/// wherever the contour validates.
+///
 /// Validates the contour (finite, `N ≥ 8`, non-degenerate).
 pub fn centroid(points: &[Point2]) -> Result<Point2, ContourError> {
-    let area = validate(points, "points")?;
+    validate(points, "points")?;
     let m = mean(points);
+    let reach = points.iter().fold(0.0f64, |r, p| {
+        r.max((p[0] - m[0]).abs()).max((p[1] - m[1]).abs())
+    });
+    let s = pow2_near_inverse(reach);
+    let q = |p: &Point2| [(p[0] - m[0]) * s, (p[1] - m[1]) * s];
     let n = points.len();
-    let (mut cx, mut cy) = (0.0, 0.0);
+    let (mut cx, mut cy, mut twice) = (0.0, 0.0, 0.0);
     for i in 0..n {
-        let a = [points[i][0] - m[0], points[i][1] - m[1]];
-        let j = (i + 1) % n;
-        let b = [points[j][0] - m[0], points[j][1] - m[1]];
+        let a = q(&points[i]);
+        let b = q(&points[(i + 1) % n]);
         let cross = a[0] * b[1] - b[0] * a[1];
+        twice += cross;
         cx += (a[0] + b[0]) * cross;
         cy += (a[1] + b[1]) * cross;
     }
-    Ok([m[0] + cx / (6.0 * area), m[1] + cy / (6.0 * area)])
+    let six_area = 3.0 * twice;
+    Ok([m[0] + cx / six_area / s, m[1] + cy / six_area / s])
+}
+
+/// A power of two `2^k` with `x·2^k` in `[1, 2)` for a positive normal `x`
+/// (`k` clamped to ±1000, 1 for zero or non-finite `x`): multiplying by it is exact.
+fn pow2_near_inverse(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return 1.0;
+    }
+    let k = -(x.log2().floor() as i32);
+    2f64.powi(k.clamp(-1000, 1000))
 }
 
 /// The contour in canonical (positive-area) orientation. A contour with a
@@ -433,6 +454,26 @@ mod tests {
         assert!((c[0] - 0.5).abs() < 1e-12 && (c[1] - 0.5).abs() < 1e-12);
         let o = orient(&sq.iter().rev().copied().collect::<Vec<_>>())?;
         assert!(signed_area(&o) > 0.0);
+        Ok(())
+    }
+
+    #[test]
+    fn centroid_is_scale_equivariant() -> Result<(), ContourError> {
+        let sq: Vec<Point2> = square(3)
+            .iter()
+            .map(|p| [p[0] + 0.25, p[1] - 0.5])
+            .collect();
+        let c1 = centroid(&sq)?;
+        for scale in [1e-300, 1e-160, 1e-110, 1e110, 1e150, 1e300] {
+            let big: Vec<Point2> = sq.iter().map(|p| [p[0] * scale, p[1] * scale]).collect();
+            let c = centroid(&big)?;
+            for k in 0..2 {
+                assert!(
+                    (c[k] / scale - c1[k]).abs() <= 1e-12 * c1[k].abs(),
+                    "{scale}"
+                );
+            }
+        }
         Ok(())
     }
 

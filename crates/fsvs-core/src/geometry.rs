@@ -373,6 +373,32 @@ pub(crate) fn normalization(points: &[Point2]) -> Matrix3<f64> {
     Matrix3::new(s, 0.0, -s * m[0], 0.0, s, -s * m[1], 0.0, 0.0, 1.0)
 }
 
+fn check_not_collinear(pts: &[Point2], name: &'static str) -> Result<(), GeometryError> {
+    // the 2×2 scatter of the points about their mean: a (near) zero smallest
+    // eigenvalue relative to the largest means collinear points, whose homography
+    // (if the DLT finds one) is singular and has no pose
+    let n = pts.len() as f64;
+    let (mx, my) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p[0] / n, b + p[1] / n));
+    let (mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0);
+    for p in pts {
+        let (dx, dy) = (p[0] - mx, p[1] - my);
+        sxx += dx * dx;
+        syy += dy * dy;
+        sxy += dx * dy;
+    }
+    let tr = sxx + syy;
+    let det = sxx * syy - sxy * sxy;
+    // λ_min·λ_max = det, λ_max ≤ tr: λ_min/λ_max ≥ det/tr²
+    if tr.is_finite() && !(det > 1e-20 * tr * tr) {
+        return Err(GeometryError::Homography(format!(
+            "{name}: the points are collinear (or coincide): no homography between the views"
+        )));
+    }
+    Ok(())
+}
+
 /// Homography between corresponding points by the normalized DLT (Hartley):
 /// `[x_c, y_c, 1]ᵀ ∝ H·[x_d, y_d, 1]ᵀ`, `H` scaled to `‖H‖_F = 1` with `H₃₃ ≥ 0`.
 pub fn estimate_homography(
@@ -396,6 +422,9 @@ pub fn estimate_homography(
         if pts.iter().flatten().any(|v| !v.is_finite()) {
             return Err(GeometryError::NonFinite { name });
         }
+    }
+    for (name, pts) in [("current", current), ("desired", desired)] {
+        check_not_collinear(pts, name)?;
     }
     let tc = normalization(current);
     let td = normalization(desired);

@@ -43,3 +43,20 @@ pub type Point2 = [f64; 2];
 
 /// A camera velocity screw `(vx, vy, vz, ωx, ωy, ωz)` in the camera frame, m/s and rad/s.
 pub type Twist = [f64; 6];
+
+/// A value for an error message: as `{}` for ordinary magnitudes, in the shortest
+/// exponent form (`5e-324`, `1e300`) for very small or very large ones, where `{}`
+/// would print hundreds of digits (or a tiny value that reads as 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shown(pub f64);
+
+impl std::fmt::Display for Shown {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-5..1e16).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:?}", self.0)
+        }
+    }
+}

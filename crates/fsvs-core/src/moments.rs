@@ -86,14 +86,15 @@ pub enum MomentError {
         /// Requested order.
         got: usize,
     },
-    /// An `α` frequency outside `1..=6`.
-    #[error("alpha_frequency must be between 1 and 6, got {0}")]
+    /// An `α` frequency outside `2..=6` (`C₁₀` of centred moments vanishes: `f = 1`
+    /// defines no orientation).
+    #[error("alpha_frequency must be between 2 and 6 (1 defines no orientation: the centred C10 vanishes), got {0}")]
     AlphaFrequency(usize),
     /// An invariant index outside [`INVARIANT_NAMES`].
     #[error("invariants: index {0} is not one of the {n} invariants", n = INVARIANT_NAMES.len())]
     Invariant(usize),
     /// A bad depth or area parameter.
-    #[error("{name} must be a positive finite number, got {value}")]
+    #[error("{name} must be a positive finite number, got {}", crate::Shown(*value))]
     BadParameter {
         /// Parameter name.
         name: &'static str,
@@ -296,11 +297,15 @@ impl Plane {
                 value: z,
             });
         }
-        Ok(Self {
-            a: 0.0,
-            b: 0.0,
-            c: 1.0 / z,
-        })
+        let c = 1.0 / z;
+        if !c.is_finite() {
+            // a depth so small that 1/Z overflows (5e-324)
+            return Err(MomentError::BadParameter {
+                name: "depth",
+                value: z,
+            });
+        }
+        Ok(Self { a: 0.0, b: 0.0, c })
     }
 
     fn check(&self) -> Result<(), MomentError> {
@@ -521,7 +526,7 @@ fn candidates(
             return Err(MomentError::BadParameter { name, value });
         }
     }
-    if !(1..=MAX_ALPHA_FREQUENCY).contains(&alpha_frequency) {
+    if !(2..=MAX_ALPHA_FREQUENCY).contains(&alpha_frequency) {
         return Err(MomentError::AlphaFrequency(alpha_frequency));
     }
     plane.check()?;
@@ -591,6 +596,16 @@ fn candidates(
     }
     let (mu20, mu02, mu11) = (mu[2][0], mu[0][2], mu[1][1]);
     let c11 = mu20 + mu02;
+    if c11.v.is_finite() && c11.v <= 0.0 {
+        // the polar moment of a simple region is positive: lobes of opposite
+        // orientation (a self-intersecting contour) cancel it
+        return Err(MomentError::Degenerate {
+            name: "points",
+            reason: "the region's polar second moment mu20 + mu02 is not positive: the contour \
+                     intersects itself (lobes of opposite orientation cancel); give a simple \
+                     closed contour",
+        });
+    }
     if !(c11.v.is_normal() && c11.v > 0.0 && (c11.v * c11.v * c11.v).is_normal()) {
         return Err(MomentError::Range("points"));
     }

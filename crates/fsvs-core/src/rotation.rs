@@ -46,6 +46,10 @@ const MAX_STEP: f64 = 0.5;
 type Normal = SMatrix<f64, MAX_UNKNOWNS, MAX_UNKNOWNS>;
 type Rhs = SVector<f64, MAX_UNKNOWNS>;
 
+/// The most iterations [`RotationOptions::max_iterations`] may ask for (the
+/// estimate converges in a few tens; the bound keeps a call short).
+pub const MAX_ITERATIONS: usize = 10_000;
+
 /// Errors of the rotation estimation.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum RotationError {
@@ -74,7 +78,7 @@ pub enum RotationError {
         got: usize,
     },
     /// Bad iteration settings.
-    #[error("{name} must be {expected}, got {value}")]
+    #[error("{name} must be {expected}, got {}", crate::Shown(*value))]
     BadSetting {
         /// Parameter.
         name: &'static str,
@@ -291,10 +295,10 @@ impl RotationEstimator {
     ) -> Result<RotationEstimate, RotationError> {
         check_same_length(current, "current", &self.desired, "desired")?;
         crate::contour::validate(current, "current")?;
-        if opts.max_iterations < 1 {
+        if !(1..=MAX_ITERATIONS).contains(&opts.max_iterations) {
             return Err(RotationError::BadSetting {
                 name: "max_iterations",
-                expected: "at least 1",
+                expected: "between 1 and 10000 (MAX_ITERATIONS)",
                 value: opts.max_iterations as f64,
             });
         }

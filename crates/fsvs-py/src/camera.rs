@@ -15,9 +15,10 @@ use crate::errors::MapPyErr;
     module = "fsvs",
     name = "CameraIntrinsics",
     frozen,
+    eq,
     skip_from_py_object
 )]
-#[derive(Clone)]
+#[derive(Clone, PartialEq)]
 pub struct CameraIntrinsics {
     pub(crate) inner: Core,
 }
@@ -29,6 +30,11 @@ impl CameraIntrinsics {
         Ok(Self {
             inner: Core::new(fx, fy, cx, cy).py_err()?,
         })
+    }
+
+    /// Pickles (and copies) by the four constructor arguments.
+    fn __getnewargs__(&self) -> (f64, f64, f64, f64) {
+        (self.inner.fx, self.inner.fy, self.inner.cx, self.inner.cy)
     }
 
     /// Horizontal focal length, pixels.

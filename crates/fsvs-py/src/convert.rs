@@ -412,3 +412,52 @@ pub fn fields_dict<'py>(
     }
     Ok(d)
 }
+
+/// A real number argument (``#[pyo3(from_py_with = number)]``): anything
+/// ``float()`` takes except a bool (``True`` is not a gain, a tolerance or a
+/// count: a `TypeError`, which pyo3 prefixes with the argument's name). An
+/// integer beyond the double range rounds to ±inf, as IEEE rounding does, so the
+/// core's range check names the parameter (no `OverflowError` from the conversion).
+pub fn number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    if obj.is_instance_of::<PyBool>() {
+        return Err(pyo3::exceptions::PyTypeError::new_err(
+            "expected a real number, got a bool",
+        ));
+    }
+    match obj.extract::<f64>() {
+        Ok(v) => Ok(v),
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) => {
+            // only an integer overflows float(): its sign gives the infinity
+            let negative = obj.lt(0).unwrap_or(false);
+            Ok(if negative {
+                f64::NEG_INFINITY
+            } else {
+                f64::INFINITY
+            })
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// An optional real number (``None`` stays ``None``), as [`number`].
+pub fn opt_number(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        number(obj).map(Some)
+    }
+}
+
+/// [`number`] for a setter or a call whose value pyo3 does not name: the
+/// `TypeError` names `name`.
+pub fn named_number(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    number(obj).map_err(|e| {
+        Python::attach(|py| {
+            if e.is_instance_of::<pyo3::exceptions::PyTypeError>(py) {
+                pyo3::exceptions::PyTypeError::new_err(format!("{name}: {}", e.value(py)))
+            } else {
+                e
+            }
+        })
+    })
+}

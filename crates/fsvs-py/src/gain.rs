@@ -13,8 +13,14 @@ use crate::errors::MapPyErr;
 /// ``slope_at_zero`` (``|dlambda/dx|`` at 0) is in 1/s per normalized unit. With
 /// ``at_zero < at_infinity`` the gain drops near the goal, which lowers the noise
 /// floor. Pass it to a law as ``adaptive_gain=``.
-#[pyclass(module = "fsvs", name = "AdaptiveGain", frozen, skip_from_py_object)]
-#[derive(Clone, Copy)]
+#[pyclass(
+    module = "fsvs",
+    name = "AdaptiveGain",
+    frozen,
+    eq,
+    skip_from_py_object
+)]
+#[derive(Clone, Copy, PartialEq)]
 pub struct AdaptiveGain {
     pub(crate) inner: core::AdaptiveGain,
 }
@@ -22,15 +28,28 @@ pub struct AdaptiveGain {
 #[pymethods]
 impl AdaptiveGain {
     #[new]
-    fn new(at_zero: f64, at_infinity: f64, slope_at_zero: f64) -> PyResult<Self> {
+    fn new(
+        #[pyo3(from_py_with = crate::convert::number)] at_zero: f64,
+        #[pyo3(from_py_with = crate::convert::number)] at_infinity: f64,
+        #[pyo3(from_py_with = crate::convert::number)] slope_at_zero: f64,
+    ) -> PyResult<Self> {
         Ok(Self {
             inner: core::AdaptiveGain::new(at_zero, at_infinity, slope_at_zero).py_err()?,
         })
     }
 
-    /// The gain (1/s) for an error size ``x`` (normalized units).
-    fn __call__(&self, x: f64) -> f64 {
-        self.inner.value(x)
+    /// The gain (1/s) for an error size ``x`` (normalized units; a finite number >= 0).
+    fn __call__(&self, #[pyo3(from_py_with = crate::convert::number)] x: f64) -> PyResult<f64> {
+        self.inner.checked_value(x).py_err()
+    }
+
+    /// Pickles (and copies) by the three constructor arguments.
+    fn __getnewargs__(&self) -> (f64, f64, f64) {
+        (
+            self.inner.at_zero(),
+            self.inner.at_infinity(),
+            self.inner.slope_at_zero(),
+        )
     }
 
     /// Gain at zero error (1/s).
@@ -60,8 +79,8 @@ impl AdaptiveGain {
 }
 
 /// The core schedule of an optional Python ``AdaptiveGain``.
-pub(crate) fn schedule(g: Option<PyRef<'_, AdaptiveGain>>) -> Option<core::AdaptiveGain> {
-    g.map(|g| g.inner)
+pub(crate) fn schedule(g: Option<Bound<'_, AdaptiveGain>>) -> Option<core::AdaptiveGain> {
+    g.map(|g| g.get().inner)
 }
 
 /// The Python object of an optional core schedule.

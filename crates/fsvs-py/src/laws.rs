@@ -21,7 +21,7 @@ use crate::servo::law_pymethods;
 /// The shared servo settings of a law's (converted) Python arguments.
 pub(crate) fn servo_options(
     gain: f64,
-    adaptive_gain: Option<PyRef<'_, AdaptiveGain>>,
+    adaptive_gain: Option<Bound<'_, AdaptiveGain>>,
     interaction: InteractionMode,
     dof: DofMask,
     rcond: f64,
@@ -54,9 +54,10 @@ pub(crate) fn interaction(name: &str) -> PyResult<InteractionMode> {
 /// ``L(s*, Z*)`` (default), ``"current"`` ``L(s, Z)`` or ``"mean"``; ``dof``: the
 /// actuated axes among ``tx, ty, tz, rx, ry, rz`` (default all; others get 0);
 /// ``rcond``: relative singular-value threshold of the pseudo-inverse.
-#[pyclass(module = "fsvs", name = "IBVS")]
+#[pyclass(module = "fsvs", name = "IBVS", frozen)]
 pub struct Ibvs {
-    inner: core::Ibvs,
+    inner: crate::servo::Shared<core::Ibvs>,
+    ctor: crate::servo::Ctor,
 }
 
 law_pymethods! {
@@ -69,28 +70,31 @@ law_pymethods! {
     #[pyo3(signature = (desired, depth, gain = 0.5, interaction = "desired", dof = None, rcond = 1e-6, adaptive_gain = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
-        gain: f64,
+        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
         interaction: &str,
         dof: Option<&Bound<'_, PyAny>>,
-        rcond: f64,
-        adaptive_gain: Option<PyRef<'_, AdaptiveGain>>,
+        #[pyo3(from_py_with = crate::convert::number)] rcond: f64,
+        adaptive_gain: Option<Bound<'_, AdaptiveGain>>,
     ) -> PyResult<Self> {
+        let ctor = crate::servo::ctor!(py; desired, depth, gain, interaction, dof, rcond, adaptive_gain);
         let mode = self::interaction(interaction)?;
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let mask = crate::convert::dof_list(dof)?;
         let opts = servo_options(gain, adaptive_gain, mode, mask, rcond);
         Ok(Self {
-            inner: core::Ibvs::new(&d, z, opts).py_err()?,
+            inner: crate::servo::Shared::new(py.detach(|| core::Ibvs::new(&d, z, opts)).py_err()?),
+            ctor,
         })
     }
 
     /// Last error ``s - s*`` ``(2N,)``, interleaved x0, y0, x1, ...
     #[getter]
     fn error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        crate::convert::vec_to_py(py, self.inner.error().as_slice())
+        crate::convert::vec_to_py(py, self.inner.lock().error().as_slice())
     }
 }
 
@@ -100,9 +104,10 @@ law_pymethods! {
 /// ``frequencies``: keep the K lowest |k| (order 0, 1, -1, 2, -2, ...; default all N);
 /// ``weights``: K values (one per frequency) or 2K (one per real coefficient,
 /// interleaved Re/Im). With all frequencies and unit weights it equals :class:`IBVS`.
-#[pyclass(module = "fsvs", name = "FourierIBVS")]
+#[pyclass(module = "fsvs", name = "FourierIBVS", frozen)]
 pub struct FourierIbvs {
-    inner: core::FourierIbvs,
+    inner: crate::servo::Shared<core::FourierIbvs>,
+    ctor: crate::servo::Ctor,
 }
 
 law_pymethods! {
@@ -115,16 +120,18 @@ law_pymethods! {
     #[pyo3(signature = (desired, depth, gain = 0.5, frequencies = None, weights = None, interaction = "desired", dof = None, rcond = 1e-6, adaptive_gain = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
-        gain: f64,
+        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
         frequencies: Option<&Bound<'_, PyAny>>,
         weights: Option<&Bound<'_, PyAny>>,
         interaction: &str,
         dof: Option<&Bound<'_, PyAny>>,
-        rcond: f64,
-        adaptive_gain: Option<PyRef<'_, AdaptiveGain>>,
+        #[pyo3(from_py_with = crate::convert::number)] rcond: f64,
+        adaptive_gain: Option<Bound<'_, AdaptiveGain>>,
     ) -> PyResult<Self> {
+        let ctor = crate::servo::ctor!(py; desired, depth, gain, frequencies, weights, interaction, dof, rcond, adaptive_gain);
         let mode = self::interaction(interaction)?;
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
@@ -139,23 +146,24 @@ law_pymethods! {
             weights: w,
         };
         Ok(Self {
-            inner: core::FourierIbvs::new(&d, z, opts).py_err()?,
+            inner: crate::servo::Shared::new(py.detach(|| core::FourierIbvs::new(&d, z, opts)).py_err()?),
+            ctor,
         })
     }
 
     /// Replaces the weights (K or 2K finite values; None = all ones).
     #[pyo3(signature = (weights))]
-    fn set_weights(&mut self, weights: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    fn set_weights(&self, weights: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let w = weights
             .map(|w| crate::convert::weights(w, "weights"))
             .transpose()?;
-        self.inner.set_weights(w.as_deref()).py_err()
+        self.inner.lock().set_weights(w.as_deref()).py_err()
     }
 
     /// Signed frequencies of the selected components, in order.
     #[getter]
     fn selected_frequencies<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        PyArray1::from_vec(py, self.inner.selected_frequencies())
+        PyArray1::from_vec(py, self.inner.lock().selected_frequencies())
     }
 }
 
@@ -165,9 +173,10 @@ law_pymethods! {
 /// starting point and orientation. ``shift_method``: ``"affine"`` (default),
 /// ``"similarity"`` or ``"phase"``; ``subsample``: align by the sub-sample offset
 /// (band-limited interpolation) instead of the integer shift.
-#[pyclass(module = "fsvs", name = "CorrespondenceFreeIBVS")]
+#[pyclass(module = "fsvs", name = "CorrespondenceFreeIBVS", frozen)]
 pub struct CorrespondenceFreeIbvs {
-    inner: core::CorrespondenceFreeIbvs,
+    inner: crate::servo::Shared<core::CorrespondenceFreeIbvs>,
+    ctor: crate::servo::Ctor,
 }
 
 law_pymethods! {
@@ -181,16 +190,18 @@ law_pymethods! {
     #[pyo3(signature = (desired, depth, gain = 0.5, shift_method = "affine", interaction = "desired", dof = None, subsample = false, rcond = 1e-6, adaptive_gain = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
-        gain: f64,
+        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
         shift_method: &str,
         interaction: &str,
         dof: Option<&Bound<'_, PyAny>>,
         subsample: bool,
-        rcond: f64,
-        adaptive_gain: Option<PyRef<'_, AdaptiveGain>>,
+        #[pyo3(from_py_with = crate::convert::number)] rcond: f64,
+        adaptive_gain: Option<Bound<'_, AdaptiveGain>>,
     ) -> PyResult<Self> {
+        let ctor = crate::servo::ctor!(py; desired, depth, gain, shift_method, interaction, dof, subsample, rcond, adaptive_gain);
         let mode = self::interaction(interaction)?;
         let m = self::shift_method(shift_method)?;
         let d = points(desired, "desired")?;
@@ -202,7 +213,8 @@ law_pymethods! {
             subsample,
         };
         Ok(Self {
-            inner: core::CorrespondenceFreeIbvs::new(&d, z, opts).py_err()?,
+            inner: crate::servo::Shared::new(py.detach(|| core::CorrespondenceFreeIbvs::new(&d, z, opts)).py_err()?),
+            ctor,
         })
     }
 }

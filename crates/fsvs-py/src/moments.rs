@@ -74,7 +74,7 @@ pub fn polygon_moments<'py>(
 /// ``plane``: the current object plane ``(A, B, C)`` with ``1/Z = A x + B y + C``
 /// (1/m; default: parallel to the image at ``depth``); ``invariants``: the names of
 /// the two out-of-plane invariants (``r1, r2, c30, c21, c40, c31, c22, sx, sy, ux,
-/// uy``); ``alpha_frequency``: ``f`` of ``alpha = arg(C_f0)/f`` (1..6). Defaults: the
+/// uy``); ``alpha_frequency``: ``f`` of ``alpha = arg(C_f0)/f`` (2..6). Defaults: the
 /// features that the region's symmetry calls for (``c30, c21`` with ``f = 2``; ``sx, sy``
 /// for a centrally symmetric region; ``ux, uy`` and the lowest non-vanishing ``f >= 3``
 /// for an n-fold symmetric one). Returns ``(s, L, invariants, alpha_frequency)``.
@@ -84,11 +84,11 @@ pub fn polygon_moments<'py>(
 pub fn moment_features<'py>(
     py: Python<'py>,
     points: &Bound<'py, PyAny>,
-    desired_area: f64,
-    depth: f64,
+    #[pyo3(from_py_with = crate::convert::number)] desired_area: f64,
+    #[pyo3(from_py_with = crate::convert::number)] depth: f64,
     plane: Option<(f64, f64, f64)>,
     invariants: Option<(String, String)>,
-    alpha_frequency: Option<usize>,
+    alpha_frequency: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray2<f64>>,
@@ -101,6 +101,8 @@ pub fn moment_features<'py>(
         None => Plane::parallel(depth).py_err()?,
     };
     let pair = invariant_pair(invariants)?;
+    let alpha_frequency =
+        crate::convert::opt_count(alpha_frequency, "alpha_frequency", MomentError::new_err)?;
     let f = py
         .detach(|| {
             let (pair, freq) = match (pair, alpha_frequency) {
@@ -134,9 +136,10 @@ pub fn moment_features<'py>(
 /// centrally symmetric; ``("ux", "uy")`` with alpha from ``C_f0``, ``f >= 3``, for an
 /// n-fold symmetric one, such as a 5-petal flower). A target without
 /// orientation (a circle) has no ``alpha``: a :class:`MomentError` says so.
-#[pyclass(module = "fsvs", name = "MomentsServo")]
+#[pyclass(module = "fsvs", name = "MomentsServo", frozen)]
 pub struct MomentsServo {
-    inner: core::MomentsServo,
+    inner: crate::servo::Shared<core::MomentsServo>,
+    ctor: crate::servo::Ctor,
 }
 
 law_pymethods! {
@@ -147,15 +150,17 @@ law_pymethods! {
     #[pyo3(signature = (desired, depth, gain = 0.5, interaction = "desired", dof = None, desired_plane = None, invariants = None, rcond = 1e-6))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         desired: &Bound<'_, PyAny>,
-        depth: f64,
-        gain: f64,
+        #[pyo3(from_py_with = crate::convert::number)] depth: f64,
+        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
         interaction: &str,
         dof: Option<&Bound<'_, PyAny>>,
         desired_plane: Option<(f64, f64, f64)>,
         invariants: Option<(String, String)>,
-        rcond: f64,
+        #[pyo3(from_py_with = crate::convert::number)] rcond: f64,
     ) -> PyResult<Self> {
+        let ctor = crate::servo::ctor!(py; desired, depth, gain, interaction, dof, desired_plane, invariants, rcond);
         let mode = crate::laws::interaction(interaction)?;
         let d = points(desired, "desired")?;
         let mask = crate::convert::dof_list(dof)?;
@@ -166,46 +171,47 @@ law_pymethods! {
             invariants: pair,
         };
         Ok(Self {
-            inner: core::MomentsServo::new(&d, depth, opts).py_err()?,
+            inner: crate::servo::Shared::new(py.detach(|| core::MomentsServo::new(&d, depth, opts)).py_err()?),
+            ctor,
         })
     }
 
     /// Names of the two out-of-plane invariants (features 4 and 5).
     #[getter]
     fn invariants(&self) -> (&'static str, &'static str) {
-        invariant_names(self.inner.desired().invariants)
+        invariant_names(self.inner.lock().desired().invariants)
     }
     /// ``f`` of ``alpha = arg(C_f0)/f`` (2: the principal axis; 3..6 for an n-fold
     /// symmetric target, alpha then defined modulo 2 pi / f).
     #[getter]
     fn alpha_frequency(&self) -> usize {
-        self.inner.desired().alpha_frequency
+        self.inner.lock().desired().alpha_frequency
     }
 
     /// Velocity screw ``(6,)`` for the current contour ``(M, 2)``; ``plane``: the
     /// current object plane ``(A, B, C)`` (1/m), needed by ``current``/``mean``.
     #[pyo3(signature = (current, plane = None))]
     fn velocity<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         current: &Bound<'py, PyAny>,
         plane: Option<(f64, f64, f64)>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = points(current, "current")?;
         let pl = self::plane(plane);
-        let inner = &mut self.inner;
-        crate::servo::twist(py, || inner.velocity(&c, pl.as_ref()))
+        let inner = &self.inner;
+        crate::servo::twist(py, || inner.lock().velocity(&c, pl.as_ref()))
     }
 
     /// Desired features ``s*`` ``(6,)``.
     #[getter]
     fn desired_features<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_to_py(py, &self.inner.desired().values)
+        vec_to_py(py, &self.inner.lock().desired().values)
     }
     /// Features ``s`` of the last call ``(6,)`` (NaN before the first call).
     #[getter]
     fn features<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let v = self.inner.current().map_or([f64::NAN; 6], |f| f.values);
+        let v = self.inner.lock().current().map_or([f64::NAN; 6], |f| f.values);
         vec_to_py(py, &v)
     }
     /// Error ``s - s*`` of the last call ``(6,)``; the alpha error is in (-pi, pi], its pi
@@ -213,11 +219,11 @@ law_pymethods! {
     /// for a centrally symmetric region).
     #[getter]
     fn error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_to_py(py, &self.inner.error())
+        vec_to_py(py, &self.inner.lock().error())
     }
     /// ``L_s*`` ``(6, 6)`` at the goal.
     #[getter]
     fn desired_interaction<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        matrix_to_py(py, &self.inner.desired().interaction)
+        matrix_to_py(py, &self.inner.lock().desired().interaction)
     }
 }

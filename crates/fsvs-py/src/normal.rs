@@ -27,9 +27,10 @@ pub fn contour_normals<'py>(
 /// ``e_n[i] = n_i . (aligned_i - desired_i)``, ``L_n[i] = n_i^T L_i`` and
 /// ``v = -gain * pinv(L_n) @ e_n`` (``n_i`` the desired contour's unit normals for
 /// ``interaction="desired"``). Velocity screw ``(vx, vy, vz, wx, wy, wz)``, camera frame.
-#[pyclass(module = "fsvs", name = "NormalContourIBVS")]
+#[pyclass(module = "fsvs", name = "NormalContourIBVS", frozen)]
 pub struct NormalContourIbvs {
-    inner: core::NormalContourIbvs,
+    inner: crate::servo::Shared<core::NormalContourIbvs>,
+    ctor: crate::servo::Ctor,
 }
 
 law_pymethods! {
@@ -43,14 +44,16 @@ law_pymethods! {
     #[pyo3(signature = (desired, depth, gain = 0.5, shift_method = "affine", interaction = "desired", dof = None, rcond = 1e-6))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
-        gain: f64,
+        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
         shift_method: &str,
         interaction: &str,
         dof: Option<&Bound<'_, PyAny>>,
-        rcond: f64,
+        #[pyo3(from_py_with = crate::convert::number)] rcond: f64,
     ) -> PyResult<Self> {
+        let ctor = crate::servo::ctor!(py; desired, depth, gain, shift_method, interaction, dof, rcond);
         let mode = crate::laws::interaction(interaction)?;
         let m = crate::laws::shift_method(shift_method)?;
         let d = crate::convert::points(desired, "desired")?;
@@ -61,18 +64,19 @@ law_pymethods! {
             shift_method: m,
         };
         Ok(Self {
-            inner: core::NormalContourIbvs::new(&d, z, opts).py_err()?,
+            inner: crate::servo::Shared::new(py.detach(|| core::NormalContourIbvs::new(&d, z, opts)).py_err()?),
+            ctor,
         })
     }
 
     /// Unit normals of the desired contour ``(N, 2)``.
     #[getter]
     fn normals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        points_to_py(py, self.inner.normals())
+        points_to_py(py, self.inner.lock().normals())
     }
     /// The normal error of the last call ``(N,)``.
     #[getter]
     fn error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_to_py(py, self.inner.error().as_slice())
+        vec_to_py(py, self.inner.lock().error().as_slice())
     }
 }

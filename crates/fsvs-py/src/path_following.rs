@@ -23,9 +23,10 @@ use crate::servo::law_pymethods;
 /// omitted, estimated from the same registration and the target plane fitted to the
 /// desired points at their depths. ``model``: a denser sampling of the desired outline to
 /// register onto, as for :class:`StraightLineServo`.
-#[pyclass(module = "fsvs", name = "PathFollowingServo")]
+#[pyclass(module = "fsvs", name = "PathFollowingServo", frozen)]
 pub struct PathFollowingServo {
-    inner: core::PathFollowingServo,
+    inner: crate::servo::Shared<core::PathFollowingServo>,
+    ctor: crate::servo::Ctor,
 }
 
 law_pymethods! {
@@ -38,18 +39,20 @@ law_pymethods! {
     #[pyo3(signature = (desired, depth, waypoints, gain = 0.5, reach_tolerance_m = 0.005, reach_tolerance_deg = 1.0, regularization = 1e-8, weight_bounds = None, rcond = 1e-6, correspondence = None, model = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
         waypoints: &Bound<'_, PyAny>,
-        gain: f64,
-        reach_tolerance_m: f64,
-        reach_tolerance_deg: f64,
-        regularization: f64,
+        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
+        #[pyo3(from_py_with = crate::convert::number)] reach_tolerance_m: f64,
+        #[pyo3(from_py_with = crate::convert::number)] reach_tolerance_deg: f64,
+        #[pyo3(from_py_with = crate::convert::number)] regularization: f64,
         weight_bounds: Option<(f64, f64)>,
-        rcond: f64,
+        #[pyo3(from_py_with = crate::convert::number)] rcond: f64,
         correspondence: Option<&str>,
         model: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let ctor = crate::servo::ctor!(py; desired, depth, waypoints, gain, reach_tolerance_m, reach_tolerance_deg, regularization, weight_bounds, rcond, correspondence, model);
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let w = poses(waypoints, "waypoints")?;
@@ -73,13 +76,16 @@ law_pymethods! {
             weight_bounds,
             correspondence: crate::convert::correspondence(correspondence, None)?,
         };
-        let mut inner = core::PathFollowingServo::new(&d, z, &w, opts).py_err()?;
+        let mut inner = py.detach(|| core::PathFollowingServo::new(&d, z, &w, opts)).py_err()?;
         if let Some(m) = model {
             inner
                 .set_registration_model(&points(m, "model")?)
                 .py_err()?;
         }
-        Ok(Self { inner })
+        Ok(Self {
+            inner: crate::servo::Shared::new(inner),
+            ctor,
+        })
     }
 
     /// Velocity screw ``(6,)`` for the current contour ``(M, 2)`` at the camera pose
@@ -88,75 +94,75 @@ law_pymethods! {
     #[allow(non_snake_case)]
     #[pyo3(signature = (current, cdMc = None))]
     fn velocity<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         current: &Bound<'py, PyAny>,
         cdMc: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = points(current, "current")?;
         let m = cdMc.map(|m| matrix4(m, "cdMc")).transpose()?;
-        let inner = &mut self.inner;
-        crate::servo::twist(py, || inner.velocity(&c, m.as_ref()))
+        let inner = &self.inner;
+        crate::servo::twist(py, || inner.lock().velocity(&c, m.as_ref()))
     }
 
     /// The camera pose ``cdMc`` ``(4, 4)`` used by the last :meth:`velocity` call (given or
     /// estimated from the contour).
     #[getter]
     fn pose<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        matrix_to_py(py, self.inner.pose())
+        matrix_to_py(py, self.inner.lock().pose())
     }
     /// The target plane in the desired frame ``(nx, ny, nz, d)`` fitted to the desired
     /// points at their depths (unit normal, metres).
     #[getter]
     fn plane<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let (n, d) = self.inner.plane();
+        let (n, d) = self.inner.lock().plane();
         vec_to_py(py, &[n.x, n.y, n.z, d])
     }
 
     /// The matrix ``M`` ``(6, 2N)`` of the weighted law at ``current``: ``v = M @ w``.
     fn weight_matrix<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         current: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let c = points(current, "current")?;
-        let m = self.inner.compute_weight_matrix(&c).py_err()?.clone();
+        let m = self.inner.lock().compute_weight_matrix(&c).py_err()?.clone();
         matrix_to_py(py, &m)
     }
 
     /// The weights of the last call ``(2N,)`` (Re, Im per frequency, in the order of ``FourierIBVS.selected_frequencies``: 0, 1, -1, 2, -2, ...).
     #[getter]
     fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_to_py(py, self.inner.weights())
+        vec_to_py(py, self.inner.lock().weights())
     }
     /// Index of the current target waypoint (``total`` = the goal).
     #[getter]
     fn waypoint_index(&self) -> usize {
-        self.inner.waypoint_index()
+        self.inner.lock().waypoint_index()
     }
     /// Waypoints reached so far.
     #[getter]
     fn reached(&self) -> usize {
-        self.inner.reached()
+        self.inner.lock().reached()
     }
     /// Number of waypoints (goal excluded).
     #[getter]
     fn total(&self) -> usize {
-        self.inner.total()
+        self.inner.lock().total()
     }
     /// Cosine between the achieved and the desired velocity of the last call.
     #[getter]
     fn cosine(&self) -> f64 {
-        self.inner.cosine()
+        self.inner.lock().cosine()
     }
     /// The desired twist of the last call ``(6,)``.
     #[getter]
     fn desired_velocity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_to_py(py, &self.inner.desired_velocity())
+        vec_to_py(py, &self.inner.lock().desired_velocity())
     }
     /// Whether a weight bound was active in the last call.
     #[getter]
     fn bound_active(&self) -> bool {
-        self.inner.bound_active()
+        self.inner.lock().bound_active()
     }
 }

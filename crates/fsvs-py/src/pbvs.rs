@@ -19,9 +19,10 @@ use crate::servo::law_pymethods;
 /// contour ``(N, 2)`` for :meth:`velocity_from_contour` (the pose from the contour
 /// registration, no correspondence; ``correspondence`` as for
 /// :class:`StraightLineServo`). ``dof``: actuated axes (others get 0).
-#[pyclass(module = "fsvs", name = "PBVS")]
+#[pyclass(module = "fsvs", name = "PBVS", frozen)]
 pub struct Pbvs {
-    inner: core::Pbvs,
+    inner: crate::servo::Shared<core::Pbvs>,
+    ctor: crate::servo::Ctor,
 }
 
 law_pymethods! {
@@ -30,12 +31,14 @@ law_pymethods! {
     #[new]
     #[pyo3(signature = (gain = 0.5, dof = None, plane = None, desired = None, correspondence = None))]
     fn new(
-        gain: f64,
+        py: Python<'_>,
+        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
         dof: Option<&Bound<'_, PyAny>>,
         plane: Option<(Bound<'_, PyAny>, f64)>,
         desired: Option<&Bound<'_, PyAny>>,
         correspondence: Option<&str>,
     ) -> PyResult<Self> {
+        let ctor = crate::servo::ctor!(py; gain, dof, plane, desired, correspondence);
         let mask = crate::convert::dof_list(dof)?;
         let pl = match plane {
             Some((n, d)) => {
@@ -59,56 +62,59 @@ law_pymethods! {
                 .set_desired_contour(&points(d, "desired")?, mode)
                 .py_err()?;
         }
-        Ok(Self { inner })
+        Ok(Self {
+            inner: crate::servo::Shared::new(inner),
+            ctor,
+        })
     }
 
     /// Velocity screw ``(6,)`` for the camera pose ``cdMc`` ``(4, 4)`` (desired frame).
     #[allow(non_snake_case)]
     fn velocity<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         cdMc: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let m = matrix4(cdMc, "cdMc")?;
-        let inner = &mut self.inner;
-        crate::servo::twist(py, || inner.velocity(&m))
+        let inner = &self.inner;
+        crate::servo::twist(py, || inner.lock().velocity(&m))
     }
 
     /// Velocity screw ``(6,)`` with the pose from the homography between the
     /// corresponded ``current`` and ``desired`` points ``(N, 2)`` (normalized, N >= 4).
     fn velocity_from_points<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         current: &Bound<'py, PyAny>,
         desired: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = points(current, "current")?;
         let d = points(desired, "desired")?;
-        let inner = &mut self.inner;
-        crate::servo::twist(py, || inner.velocity_from_points(&c, &d))
+        let inner = &self.inner;
+        crate::servo::twist(py, || inner.lock().velocity_from_points(&c, &d))
     }
 
     /// Velocity screw ``(6,)`` with the pose from the current contour ``(M, 2)`` alone:
     /// registered onto ``desired`` (no correspondence) and decomposed with ``plane``.
     fn velocity_from_contour<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         current: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = points(current, "current")?;
-        let inner = &mut self.inner;
-        crate::servo::twist(py, || inner.velocity_from_contour(&c))
+        let inner = &self.inner;
+        crate::servo::twist(py, || inner.lock().velocity_from_contour(&c))
     }
 
     /// The last shift of the contour alignment (0 before :meth:`velocity_from_contour`).
     #[getter]
     fn shift(&self) -> usize {
-        self.inner.shift()
+        self.inner.lock().shift()
     }
 
     /// The pose ``cdMc`` ``(4, 4)`` used by the last call.
     #[getter]
     fn pose<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        matrix_to_py(py, self.inner.pose())
+        matrix_to_py(py, self.inner.lock().pose())
     }
 }

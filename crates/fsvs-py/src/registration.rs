@@ -24,7 +24,8 @@ use crate::errors::{MapPyErr, RegistrationError};
 /// in-plane rotation implied by ``H``; ``reversed``: the current contour runs the other
 /// way round; ``tracked``: the candidate refined from the ``prior`` homography of
 /// :meth:`ContourRegistration.register` was kept.
-#[pyclass(module = "fsvs", name = "Registration", frozen)]
+#[pyclass(module = "fsvs", name = "Registration", frozen, eq)]
+#[derive(PartialEq)]
 pub struct Registration {
     /// Sample index of the image of desired[0].
     #[pyo3(get)]
@@ -81,6 +82,56 @@ impl Registration {
     #[getter]
     fn homography<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         matrix_to_py(py, &Matrix3::from_fn(|i, j| self.h[i][j]))
+    }
+
+    /// Rebuilds a registration from its fields (for pickling).
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    fn _rebuild(
+        shift: usize,
+        offset: f64,
+        rms: f64,
+        iterations: usize,
+        ties: usize,
+        candidates: usize,
+        rotation_deg: f64,
+        reversed: bool,
+        tracked: bool,
+        h: [[f64; 3]; 3],
+    ) -> Self {
+        Self {
+            shift,
+            offset,
+            rms,
+            iterations,
+            ties,
+            candidates,
+            rotation_deg,
+            reversed,
+            tracked,
+            h,
+        }
+    }
+
+    /// Pickles by the fields (exact round trip).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        let r = slf.get();
+        let py = slf.py();
+        let fields = (
+            r.shift,
+            r.offset,
+            r.rms,
+            r.iterations,
+            r.ties,
+            r.candidates,
+            r.rotation_deg,
+            r.reversed,
+            r.tracked,
+            r.h,
+        );
+        Ok((slf.get_type().getattr("_rebuild")?, fields)
+            .into_pyobject(py)?
+            .into_any())
     }
 
     fn __repr__(&self) -> String {
@@ -153,7 +204,7 @@ fn plane(obj: &Bound<'_, PyAny>) -> PyResult<(Vector3<f64>, f64)> {
 /// longer than those seen). See :func:`register_contours` for the method and options.
 #[pyclass(module = "fsvs", name = "ContourRegistration")]
 pub struct ContourRegistration {
-    inner: core::ContourRegistration,
+    inner: crate::servo::Shared<core::ContourRegistration>,
 }
 
 #[pymethods]
@@ -165,15 +216,17 @@ impl ContourRegistration {
         desired: &Bound<'_, PyAny>,
         candidates: Option<&Bound<'_, PyAny>>,
         max_iterations: Option<&Bound<'_, PyAny>>,
-        tolerance: f64,
-        tie_tolerance: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::number)] tolerance: f64,
+        #[pyo3(from_py_with = crate::convert::opt_number)] tie_tolerance: Option<f64>,
     ) -> PyResult<Self> {
         let d = points(desired, "desired")?;
         let opts = options(candidates, max_iterations, tolerance, tie_tolerance)?;
         let inner = py
             .detach(|| core::ContourRegistration::new(&d, opts))
             .py_err()?;
-        Ok(Self { inner })
+        Ok(Self {
+            inner: crate::servo::Shared::new(inner),
+        })
     }
 
     /// Registers ``current`` ``(M, 2)`` (any length >= 8, any start, either orientation).
@@ -184,16 +237,16 @@ impl ContourRegistration {
     /// a symmetric shape keeps its twin from frame to frame (``Registration.tracked``).
     #[pyo3(signature = (current, prior = None))]
     fn register(
-        &mut self,
+        &self,
         py: Python<'_>,
         current: &Bound<'_, PyAny>,
         prior: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Registration> {
         let c = points(current, "current")?;
         let prior = prior.map(|p| matrix3(p, "prior")).transpose()?;
-        let inner = &mut self.inner;
+        let inner = &self.inner;
         let r = py
-            .detach(|| inner.register_near(&c, prior.as_ref()))
+            .detach(|| inner.lock().register_near(&c, prior.as_ref()))
             .py_err()?;
         Ok(Registration::from_core(&r))
     }
@@ -202,16 +255,16 @@ impl ContourRegistration {
     /// ``current``, with the target plane ``desired_plane = (nx, ny, nz, d)`` known in the
     /// desired camera frame (see :func:`contour_pose`).
     fn pose<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         current: &Bound<'py, PyAny>,
         desired_plane: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let c = points(current, "current")?;
         let (n, d) = plane(desired_plane)?;
-        let inner = &mut self.inner;
+        let inner = &self.inner;
         let (m, _) = py
-            .detach(|| core::contour_pose(inner, &c, &n, d))
+            .detach(|| core::contour_pose(&mut inner.lock(), &c, &n, d))
             .py_err()?;
         matrix_to_py(py, &m)
     }
@@ -219,7 +272,7 @@ impl ContourRegistration {
     /// Number of points of the desired contour.
     #[getter]
     fn n_points(&self) -> usize {
-        self.inner.len()
+        self.inner.lock().len()
     }
 }
 
@@ -245,8 +298,8 @@ pub fn register_contours(
     desired: &Bound<'_, PyAny>,
     candidates: Option<&Bound<'_, PyAny>>,
     max_iterations: Option<&Bound<'_, PyAny>>,
-    tolerance: f64,
-    tie_tolerance: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::number)] tolerance: f64,
+    #[pyo3(from_py_with = crate::convert::opt_number)] tie_tolerance: Option<f64>,
 ) -> PyResult<Registration> {
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
@@ -272,8 +325,8 @@ pub fn contour_pose<'py>(
     desired_plane: &Bound<'py, PyAny>,
     candidates: Option<&Bound<'py, PyAny>>,
     max_iterations: Option<&Bound<'py, PyAny>>,
-    tolerance: f64,
-    tie_tolerance: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::number)] tolerance: f64,
+    #[pyo3(from_py_with = crate::convert::opt_number)] tie_tolerance: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;

@@ -13,7 +13,8 @@ use crate::errors::{MapPyErr, RotationError};
 /// ``matrix`` (3x3): ``R = dRc`` with ``x_d ~ pi(R [x_c, 1])`` after the rest of the motion;
 /// ``angles_deg`` (3,): its theta-u in degrees; ``iterations``; ``converged``; ``scale``
 /// of the rest of the motion; ``history_deg`` (iterations, 3): theta-u after each step.
-#[pyclass(module = "fsvs", name = "RotationEstimate", frozen)]
+#[pyclass(module = "fsvs", name = "RotationEstimate", frozen, eq)]
+#[derive(PartialEq)]
 pub struct RotationEstimate {
     inner: core::RotationEstimate,
 }
@@ -75,6 +76,49 @@ impl RotationEstimate {
         }
         PyArray2::from_vec2(py, &pts).map_err(|e| RotationError::new_err(e.to_string()))
     }
+    /// Rebuilds an estimate from its fields (for pickling): ``matrix`` and
+    /// ``theta_u`` (radians) row-major, ``history`` in radians.
+    #[staticmethod]
+    fn _rebuild(
+        matrix: [f64; 9],
+        theta_u: [f64; 3],
+        iterations: usize,
+        converged: bool,
+        scale: f64,
+        history: Vec<[f64; 3]>,
+    ) -> Self {
+        Self {
+            inner: core::RotationEstimate {
+                matrix: nalgebra::Matrix3::from_row_slice(&matrix),
+                theta_u: Vector3::from(theta_u),
+                iterations,
+                converged,
+                scale,
+                history: history.into_iter().map(Vector3::from).collect(),
+            },
+        }
+    }
+
+    /// Pickles by the fields (exact round trip).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        let e = &slf.get().inner;
+        let py = slf.py();
+        let m = e.matrix;
+        let matrix: [f64; 9] = std::array::from_fn(|k| m[(k / 3, k % 3)]);
+        let history: Vec<[f64; 3]> = e.history.iter().map(|h| [h.x, h.y, h.z]).collect();
+        let fields = (
+            matrix,
+            [e.theta_u.x, e.theta_u.y, e.theta_u.z],
+            e.iterations,
+            e.converged,
+            e.scale,
+            history,
+        );
+        Ok((slf.get_type().getattr("_rebuild")?, fields)
+            .into_pyobject(py)?
+            .into_any())
+    }
+
     fn __repr__(&self) -> String {
         let a = self.inner.theta_u * 180.0 / std::f64::consts::PI;
         format!(
@@ -82,6 +126,11 @@ impl RotationEstimate {
             a.x, a.y, a.z, self.inner.iterations, self.inner.converged
         )
     }
+}
+
+/// ``max_iterations`` of :func:`estimate_rotation`: a count (not a bool), bounded in the core.
+fn max_iterations(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    crate::convert::count(obj, "max_iterations", RotationError::new_err)
 }
 
 /// Estimates the rotation ``dRc`` between corresponding contours ``current`` and
@@ -93,7 +142,7 @@ impl RotationEstimate {
 /// ``"rotation"`` (rotation + image translation, k = 0 dropped: the paper's eq. 15),
 /// ``"pure"`` (pure rotation, k = 0 kept), ``"scale"``, ``"affine"`` (eqs. 16-17).
 /// ``frequencies``: keep the K lowest nonzero |k|. ``tolerance_deg``: stop when the
-/// update is below it. ``initial``: a starting rotation (3x3).
+/// update is below it; ``max_iterations``: at most 10000. ``initial``: a starting rotation (3x3).
 #[pyfunction]
 #[pyo3(signature = (current, desired, axes = "xy", model = "general", frequencies = None, max_iterations = 50, tolerance_deg = 1e-7, initial = None))]
 #[allow(clippy::too_many_arguments)]
@@ -104,27 +153,24 @@ pub fn estimate_rotation(
     axes: &str,
     model: &str,
     frequencies: Option<&Bound<'_, PyAny>>,
-    max_iterations: i128,
-    tolerance_deg: f64,
+    #[pyo3(from_py_with = max_iterations)] max_iterations: usize,
+    #[pyo3(from_py_with = crate::convert::number)] tolerance_deg: f64,
     initial: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<RotationEstimate> {
     let ax: Axes = axes.parse().py_err()?;
     let frequencies =
         crate::convert::opt_count(frequencies, "frequencies", RotationError::new_err)?;
-    let max_iterations = usize::try_from(max_iterations).map_err(|_| {
-        crate::errors::raise::<RotationError>(
-            format!("max_iterations must be a positive integer, got {max_iterations}"),
-            Some("max_iterations"),
-        )
-    })?;
     let model = RotationModel::parse(model, ax).py_err()?;
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
     let initial = initial.map(|m| matrix3(m, "initial")).transpose()?;
-    if !(tolerance_deg.is_finite() && tolerance_deg > 0.0) {
+    // positive in radians too (5e-324 degrees is 0 radians)
+    if !(tolerance_deg.is_finite() && tolerance_deg.to_radians() > 0.0) {
         return Err(crate::errors::raise::<RotationError>(
             format!(
-                "tolerance_deg must be a positive finite angle in degrees, got {tolerance_deg}"
+                "tolerance_deg must be a positive finite angle in degrees (at least about \
+                 1e-321, positive in radians), got {}",
+                fsvs_core::Shown(tolerance_deg)
             ),
             Some("tolerance_deg"),
         ));

@@ -15,7 +15,8 @@ use crate::errors::MapPyErr;
 /// ``score`` in [0, 1] (1 = perfect). ``rotation_deg``: implied in-plane rotation, degrees.
 /// ``ties``: how many local optima fitted as well as the best (1 for an asymmetric
 /// shape, the number of twins of a symmetric one; the smallest rotation was taken).
-#[pyclass(module = "fsvs", name = "ShiftEstimate", frozen, get_all)]
+#[pyclass(module = "fsvs", name = "ShiftEstimate", frozen, get_all, eq)]
+#[derive(PartialEq)]
 pub struct ShiftEstimate {
     /// Integer shift.
     pub shift: usize,
@@ -39,6 +40,45 @@ impl ShiftEstimate {
             slf.as_any(),
             &["shift", "offset", "score", "rotation_deg", "ties", "method"],
         )
+    }
+
+    /// Rebuilds an estimate from its fields (for pickling).
+    #[staticmethod]
+    fn _rebuild(
+        shift: usize,
+        offset: f64,
+        score: f64,
+        rotation_deg: f64,
+        ties: usize,
+        method: String,
+    ) -> Self {
+        Self {
+            shift,
+            offset,
+            score,
+            rotation_deg,
+            ties,
+            method,
+        }
+    }
+
+    /// Pickles by the fields (exact round trip).
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (usize, f64, f64, f64, usize, String))> {
+        let e = slf.get();
+        Ok((
+            slf.get_type().getattr("_rebuild")?,
+            (
+                e.shift,
+                e.offset,
+                e.score,
+                e.rotation_deg,
+                e.ties,
+                e.method.clone(),
+            ),
+        ))
     }
 
     fn __repr__(&self) -> String {

@@ -27,9 +27,10 @@ use crate::servo::law_pymethods;
 /// ``model``: with the registration, a denser sampling ``(M, 2)`` of the desired outline
 /// to register onto (the homography then maps ``desired``): an extracted desired contour
 /// resampled to, say, 512 points registers far more accurately than at N = 128.
-#[pyclass(module = "fsvs", name = "StraightLineServo")]
+#[pyclass(module = "fsvs", name = "StraightLineServo", frozen)]
 pub struct StraightLineServo {
-    inner: core::StraightLineServo,
+    inner: crate::servo::Shared<core::StraightLineServo>,
+    ctor: crate::servo::Ctor,
 }
 
 law_pymethods! {
@@ -42,10 +43,11 @@ law_pymethods! {
     #[pyo3(signature = (desired, depth, gain = 0.5, rotation_gain = None, dof = None, estimator = "auto", shift_method = None, frequencies = None, correspondence = None, model = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
-        gain: f64,
-        rotation_gain: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
+        #[pyo3(from_py_with = crate::convert::opt_number)] rotation_gain: Option<f64>,
         dof: Option<&Bound<'_, PyAny>>,
         estimator: &str,
         shift_method: Option<&str>,
@@ -53,6 +55,7 @@ law_pymethods! {
         correspondence: Option<&str>,
         model: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let ctor = crate::servo::ctor!(py; desired, depth, gain, rotation_gain, dof, estimator, shift_method, frequencies, correspondence, model);
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let mask = crate::convert::dof_list(dof)?;
@@ -71,47 +74,50 @@ law_pymethods! {
             correspondence: sm,
             frequencies,
         };
-        let mut inner = core::StraightLineServo::new(&d, z, opts).py_err()?;
+        let mut inner = py.detach(|| core::StraightLineServo::new(&d, z, opts)).py_err()?;
         if let Some(m) = model {
             inner
                 .set_registration_model(&points(m, "model")?)
                 .py_err()?;
         }
-        Ok(Self { inner })
+        Ok(Self {
+            inner: crate::servo::Shared::new(inner),
+            ctor,
+        })
     }
 
     /// Velocity screw ``(6,)`` for the current contour ``(M, 2)`` (``M = N`` unless the
     /// correspondence is ``"registration"``).
     fn velocity<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         current: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = points(current, "current")?;
-        let inner = &mut self.inner;
-        crate::servo::twist(py, || inner.velocity(&c))
+        let inner = &self.inner;
+        crate::servo::twist(py, || inner.lock().velocity(&c))
     }
 
     /// The last rotation estimate ``dRc`` (3, 3).
     #[getter]
     fn rotation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        matrix_to_py(py, self.inner.rotation())
+        matrix_to_py(py, self.inner.lock().rotation())
     }
     /// theta-u of the last rotation estimate, degrees (3,).
     #[getter]
     fn angles_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let w = fsvs_core::geometry::so3_log(self.inner.rotation()) * 180.0 / std::f64::consts::PI;
+        let w = fsvs_core::geometry::so3_log(self.inner.lock().rotation()) * 180.0 / std::f64::consts::PI;
         vec_to_py(py, w.as_slice())
     }
     /// The last aligned current contour ``(N, 2)`` (in the order of ``desired``).
     #[getter]
     fn aligned<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        crate::convert::points_to_py(py, self.inner.aligned())
+        crate::convert::points_to_py(py, self.inner.lock().aligned())
     }
     /// The rotation estimator in use: ``"fourier"`` or ``"homography"``.
     #[getter]
     fn estimator(&self) -> &'static str {
-        match self.inner.source() {
+        match self.inner.lock().source() {
             RotationSource::Fourier => "fourier",
             RotationSource::Homography => "homography",
         }
@@ -119,10 +125,10 @@ law_pymethods! {
     /// Rotation gain (1/s).
     #[getter]
     fn get_rotation_gain(&self) -> f64 {
-        self.inner.rotation_gain()
+        self.inner.lock().rotation_gain()
     }
     #[setter]
-    fn set_rotation_gain(&mut self, g: f64) -> PyResult<()> {
-        self.inner.set_rotation_gain(g).py_err()
+    fn set_rotation_gain(&self, g: f64) -> PyResult<()> {
+        self.inner.lock().set_rotation_gain(g).py_err()
     }
 }

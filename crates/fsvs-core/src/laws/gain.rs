@@ -56,6 +56,16 @@ impl AdaptiveGain {
         self.slope_at_zero
     }
 
+    /// `λ(x)` for an error size `x`, which must be a finite non-negative number
+    /// (the checked [`AdaptiveGain::value`], for callers outside a law).
+    pub fn checked_value(&self, x: f64) -> Result<f64, LawError> {
+        if x.is_finite() && x >= 0.0 {
+            Ok(self.value(x))
+        } else {
+            Err(LawError::BadErrorSize { value: x })
+        }
+    }
+
     /// `λ(x)` for an error size `x ≥ 0` (a non-finite or negative `x` gives `λ∞`
     /// for `+∞`/NaN and `λ₀` below zero: the value is always within `[min, max]`
     /// of the two gains).
@@ -145,6 +155,12 @@ mod tests {
             assert!((v.value(x) - visp).abs() < 1e-14);
         }
         assert_eq!(v.value(f64::NAN), 0.4);
+        assert!(matches!(
+            v.checked_value(f64::NAN),
+            Err(LawError::BadErrorSize { .. })
+        ));
+        assert!(v.checked_value(-1.0).is_err() && v.checked_value(f64::INFINITY).is_err());
+        assert_eq!(v.checked_value(0.0).ok(), Some(v.value(0.0)));
         Ok(())
     }
 

@@ -81,10 +81,16 @@ pub enum LawError {
     #[error(transparent)]
     Moment(#[from] MomentError),
     /// A gain that is not a positive finite number.
-    #[error("{name} must be a positive finite number (1/s), got {value}")]
+    #[error("{name} must be a positive finite number (1/s), got {}", crate::Shown(*value))]
     BadGain {
         /// Parameter name.
         name: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// An error size given to a gain schedule that is not a finite non-negative number.
+    #[error("the error size x must be a finite non-negative number, got {}", crate::Shown(*value))]
+    BadErrorSize {
         /// The value.
         value: f64,
     },
@@ -311,6 +317,7 @@ impl LawError {
             Self::Registration(e) => e.parameter(),
             Self::Moment(e) => e.parameter(),
             Self::BadGain { name, .. } => Some(name),
+            Self::BadErrorSize { .. } => Some("x"),
             Self::UnknownInteraction(_) => Some("interaction"),
             Self::BadFrequencies { .. } => Some("frequencies"),
             Self::BadWeights(_) => Some("weights"),
