@@ -127,3 +127,198 @@ def test_pbvs_from_collinear_points_is_an_error() -> None:
     law = fsvs.PBVS(plane=([0.0, 0.0, 1.0], 1.0))
     with pytest.raises(ValueError, match="current"):
         law.velocity_from_points(collinear, D)
+
+
+# --------------------------------------------------------------------------
+# more of the same items (issue 17)
+
+
+@pytest.mark.parametrize("x", [float("nan"), -1.0, float("inf"), True])
+def test_adaptive_gain_refuses_bad_error_sizes(x: float) -> None:
+    with pytest.raises((TypeError, ValueError), match="x"):
+        fsvs.AdaptiveGain(1.0, 0.5, 1.0)(x)
+
+
+@pytest.mark.parametrize(
+    ("make", "name"),
+    [
+        (lambda: fsvs.IBVS(D, 1.0, rcond=True), "rcond"),
+        (lambda: fsvs.StraightLineServo(D, 1.0, rotation_gain=True), "rotation_gain"),
+        (lambda: fsvs.MomentsServo(D, True), "depth"),
+        (lambda: fsvs.AdaptiveGain(True, 0.5, 1.0), "at_zero"),
+        (lambda: fsvs.estimate_rotation(D, D, tolerance_deg=True), "tolerance_deg"),
+    ],
+)
+def test_a_bool_is_not_a_float_parameter(make: Any, name: str) -> None:
+    with pytest.raises(TypeError) as info:
+        make()
+    assert name in str(info.value)
+
+
+def test_a_bool_gain_setter_is_refused() -> None:
+    law = fsvs.IBVS(D, 1.0)
+    with pytest.raises(TypeError, match="gain"):
+        law.gain = True  # type: ignore[assignment]
+    with pytest.raises(fsvs.LawError, match="gain"):
+        law.gain = 10**400
+    assert law.gain == 0.5
+
+
+def test_a_bool_max_iterations_is_refused() -> None:
+    with pytest.raises(fsvs.RotationError, match="max_iterations") as info:
+        fsvs.estimate_rotation(D, D, max_iterations=True)
+    assert info.value.parameter == "max_iterations"
+
+
+@pytest.mark.parametrize(
+    ("make", "error", "name"),
+    [
+        (lambda: fsvs.IBVS(D, 1.0, gain=-(10**400)), fsvs.LawError, "gain"),
+        (lambda: fsvs.IBVS(D, 1.0, rcond=10**400), fsvs.FsvsError, "rcond"),
+        (lambda: fsvs.MomentsServo(D, 10**400), fsvs.MomentError, "depth"),
+        (
+            lambda: fsvs.moment_features(D, 0.03, 1.0, alpha_frequency=-1),
+            fsvs.MomentError,
+            "alpha_frequency",
+        ),
+        (
+            lambda: fsvs.moment_features(D, 0.03, 1.0, alpha_frequency=1),
+            fsvs.MomentError,
+            "alpha_frequency",
+        ),
+        (
+            lambda: fsvs.moment_features(D, 0.03, 1.0, alpha_frequency=10**400),
+            fsvs.MomentError,
+            "alpha_frequency",
+        ),
+    ],
+)
+def test_out_of_range_numbers_are_the_modules_errors(make: Any, error: type, name: str) -> None:
+    with pytest.raises(error, match=name) as info:
+        make()
+    assert info.value.parameter == name
+
+
+def test_moment_features_accept_every_documented_alpha_frequency() -> None:
+    for f in range(2, 7):
+        *_, got = fsvs.moment_features(D, 0.03, 1.0, invariants=("c30", "c21"), alpha_frequency=f)
+        assert got == f
+
+
+def test_rotation_max_iterations_is_bounded() -> None:
+    with pytest.raises(fsvs.RotationError, match="10000") as info:
+        fsvs.estimate_rotation(D, D, max_iterations=10**8, tolerance_deg=1e-300)
+    assert info.value.parameter == "max_iterations"
+    assert fsvs.estimate_rotation(D, D, max_iterations=10000).iterations <= 10000
+
+
+def test_a_self_intersecting_contour_says_so() -> None:
+    x = np.sin(_t) * (1 + 0.3 * np.sin(_t))
+    y = np.sin(_t) * np.cos(_t)
+    eight = 0.1 * np.column_stack([x, y])
+    with pytest.raises(fsvs.MomentError, match="intersects itself"):
+        fsvs.MomentsServo(eight, 1.0)
+
+
+def test_estimate_homography_refuses_collinear_points_as_pbvs_does() -> None:
+    collinear = np.column_stack([np.linspace(-0.1, 0.1, 64), np.linspace(-0.05, 0.05, 64)])
+    with pytest.raises(fsvs.GeometryError, match="current"):
+        fsvs.estimate_homography(collinear, D)
+    with pytest.raises(fsvs.GeometryError, match="desired"):
+        fsvs.estimate_homography(D, collinear)
+
+
+def test_value_equality_of_registration_and_rotation_estimates() -> None:
+    current = np.roll(D, 5, axis=0) * 1.01
+    assert fsvs.register_contours(current, D) == fsvs.register_contours(current, D)
+    assert fsvs.estimate_rotation(current, D) == fsvs.estimate_rotation(current, D)
+    assert fsvs.estimate_rotation(current, D) != fsvs.estimate_rotation(D, D)
+    with pytest.raises(TypeError):
+        hash(fsvs.CameraIntrinsics(800, 800, 320, 240))
+
+
+@pytest.mark.parametrize("protocol", [0, 2, pickle.HIGHEST_PROTOCOL])
+def test_results_round_trip_exactly(protocol: int) -> None:
+    current = np.roll(D, 5, axis=0) * 1.01
+    values = [
+        fsvs.estimate_shift(current, D),
+        fsvs.register_contours(current, D),
+        fsvs.estimate_rotation(current, D),
+        fsvs.CameraIntrinsics(800, 801, 320.5, 240.25),
+        fsvs.AdaptiveGain(1.0, 0.5, 3.0),
+    ]
+    for value in values:
+        again = pickle.loads(pickle.dumps(value, protocol=protocol))
+        assert type(again) is type(value) and again == value
+        assert copy.deepcopy(value) == value
+    rot = values[2]
+    again = pickle.loads(pickle.dumps(rot, protocol=protocol))
+    np.testing.assert_array_equal(again.history_deg, rot.history_deg)
+    np.testing.assert_array_equal(again.matrix, rot.matrix)
+
+
+def _every_law() -> list[Any]:
+    waypoints = np.eye(4)[None]
+    return [
+        fsvs.IBVS(D, 1.0, gain=0.7, adaptive_gain=fsvs.AdaptiveGain(1.0, 0.5, 1.0)),
+        fsvs.FourierIBVS(D, 1.0, frequencies=16),
+        fsvs.CorrespondenceFreeIBVS(D, 1.0),
+        fsvs.NormalContourIBVS(D, 1.0),
+        fsvs.StraightLineServo(D, 1.0),
+        fsvs.MomentsServo(D, 1.0),
+        fsvs.PBVS(plane=([0.0, 0.0, 1.0], 1.0), desired=D),
+        fsvs.PathFollowingServo(D, 1.0, waypoints),
+    ]
+
+
+@pytest.mark.parametrize("index", range(8))
+def test_every_law_pickles_and_copies(index: int) -> None:
+    law = _every_law()[index]
+    law.gain = 1.25
+    again = pickle.loads(pickle.dumps(law))
+    assert type(again) is type(law) and again.gain == 1.25
+    assert again.adaptive_gain == law.adaptive_gain
+    clone = copy.deepcopy(law)
+    assert clone is not law and clone.gain == 1.25
+
+
+def test_a_deep_copy_carries_the_state_and_is_independent() -> None:
+    law = fsvs.CorrespondenceFreeIBVS(D, 1.0)
+    law.velocity(np.roll(D, 3, axis=0))
+    clone = copy.deepcopy(law)
+    assert clone.shift == law.shift == 3
+    clone.velocity(np.roll(D, 7, axis=0))
+    assert clone.shift == 7 and law.shift == 3
+
+
+def test_the_pickled_law_does_not_alias_the_callers_array() -> None:
+    desired = D.copy()
+    law = fsvs.IBVS(desired, 1.0)
+    data = pickle.dumps(law)
+    desired += 1.0
+    again = pickle.loads(data)
+    current = D * 1.01
+    np.testing.assert_array_equal(again.velocity(current), law.velocity(current))
+
+
+def test_one_registration_shared_by_threads_serializes_its_calls() -> None:
+    n = 2048
+    t = 2 * np.pi * np.arange(n) / n
+    r = 1 + 0.1 * np.cos(2 * t) + 0.08 * np.sin(3 * t) + 0.05 * np.cos(5 * t)
+    desired = 0.1 * np.column_stack([r * np.cos(t), r * np.sin(t)]) + 0.01
+    reg = fsvs.ContourRegistration(desired)
+    errors: list[BaseException] = []
+
+    def work() -> None:
+        for _ in range(5):
+            try:
+                reg.register(np.roll(desired, 3, axis=0) * 1.02)
+            except BaseException as err:  # noqa: BLE001 - collected for the assertion
+                errors.append(err)
+
+    threads = [threading.Thread(target=work) for _ in range(4)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert not errors, errors[:3]

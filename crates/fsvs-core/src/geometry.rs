@@ -393,7 +393,7 @@ fn check_not_collinear(pts: &[Point2], name: &'static str) -> Result<(), Geometr
     // λ_min·λ_max = det, λ_max ≤ tr: λ_min/λ_max ≥ det/tr²
     if tr.is_finite() && !(det > 1e-20 * tr * tr) {
         return Err(GeometryError::Homography(format!(
-            "{name}: the points are collinear (or coincide): no homography between the views"
+            "{name}: the correspondences are degenerate: the points are collinear (or coincide), no homography between the views"
         )));
     }
     Ok(())

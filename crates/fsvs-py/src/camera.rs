@@ -33,8 +33,11 @@ impl CameraIntrinsics {
     }
 
     /// Pickles (and copies) by the four constructor arguments.
-    fn __getnewargs__(&self) -> (f64, f64, f64, f64) {
-        (self.inner.fx, self.inner.fy, self.inner.cx, self.inner.cy)
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> (Bound<'py, pyo3::types::PyType>, (f64, f64, f64, f64)) {
+        let c = slf.get().inner;
+        (slf.get_type(), (c.fx, c.fy, c.cx, c.cy))
     }
 
     /// Horizontal focal length, pixels.

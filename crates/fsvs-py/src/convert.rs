@@ -413,12 +413,12 @@ pub fn fields_dict<'py>(
     Ok(d)
 }
 
-/// A real number argument (``#[pyo3(from_py_with = number)]``): anything
+/// A real number argument: anything
 /// ``float()`` takes except a bool (``True`` is not a gain, a tolerance or a
 /// count: a `TypeError`, which pyo3 prefixes with the argument's name). An
 /// integer beyond the double range rounds to ±inf, as IEEE rounding does, so the
 /// core's range check names the parameter (no `OverflowError` from the conversion).
-pub fn number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+fn number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
     if obj.is_instance_of::<PyBool>() {
         return Err(pyo3::exceptions::PyTypeError::new_err(
             "expected a real number, got a bool",
@@ -439,15 +439,6 @@ pub fn number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
     }
 }
 
-/// An optional real number (``None`` stays ``None``), as [`number`].
-pub fn opt_number(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
-    if obj.is_none() {
-        Ok(None)
-    } else {
-        number(obj).map(Some)
-    }
-}
-
 /// [`number`] for a setter or a call whose value pyo3 does not name: the
 /// `TypeError` names `name`.
 pub fn named_number(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
@@ -460,4 +451,53 @@ pub fn named_number(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
             }
         })
     })
+}
+
+/// The `#[pyo3(from_py_with = ...)]` extractors of the real-number arguments, one
+/// per argument name ([`named_number`] under that name), so the
+/// `TypeError` of a bool names the argument in its message.
+pub mod arg {
+    use pyo3::prelude::*;
+
+    macro_rules! numbers {
+        ($($name:ident),* $(,)?) => {$(
+            #[doc = concat!("The real number `", stringify!($name), "`.")]
+            pub fn $name(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+                crate::convert::named_number(obj, stringify!($name))
+            }
+        )*};
+    }
+    macro_rules! opt_numbers {
+        ($($name:ident),* $(,)?) => {$(
+            #[doc = concat!("The optional real number `", stringify!($name), "`.")]
+            pub fn $name(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+                if obj.is_none() {
+                    Ok(None)
+                } else {
+                    crate::convert::named_number(obj, stringify!($name)).map(Some)
+                }
+            }
+        )*};
+    }
+
+    numbers!(
+        gain,
+        rcond,
+        depth,
+        desired_area,
+        tolerance,
+        tolerance_deg,
+        reach_tolerance_m,
+        reach_tolerance_deg,
+        regularization,
+        at_zero,
+        at_infinity,
+        slope_at_zero,
+        x,
+    );
+    /// Optional real numbers: `None` stays `None`.
+    pub mod opt {
+        use pyo3::prelude::*;
+        opt_numbers!(rotation_gain, tie_tolerance);
+    }
 }

@@ -29,9 +29,9 @@ pub struct AdaptiveGain {
 impl AdaptiveGain {
     #[new]
     fn new(
-        #[pyo3(from_py_with = crate::convert::number)] at_zero: f64,
-        #[pyo3(from_py_with = crate::convert::number)] at_infinity: f64,
-        #[pyo3(from_py_with = crate::convert::number)] slope_at_zero: f64,
+        #[pyo3(from_py_with = crate::convert::arg::at_zero)] at_zero: f64,
+        #[pyo3(from_py_with = crate::convert::arg::at_infinity)] at_infinity: f64,
+        #[pyo3(from_py_with = crate::convert::arg::slope_at_zero)] slope_at_zero: f64,
     ) -> PyResult<Self> {
         Ok(Self {
             inner: core::AdaptiveGain::new(at_zero, at_infinity, slope_at_zero).py_err()?,
@@ -39,16 +39,18 @@ impl AdaptiveGain {
     }
 
     /// The gain (1/s) for an error size ``x`` (normalized units; a finite number >= 0).
-    fn __call__(&self, #[pyo3(from_py_with = crate::convert::number)] x: f64) -> PyResult<f64> {
+    fn __call__(&self, #[pyo3(from_py_with = crate::convert::arg::x)] x: f64) -> PyResult<f64> {
         self.inner.checked_value(x).py_err()
     }
 
     /// Pickles (and copies) by the three constructor arguments.
-    fn __getnewargs__(&self) -> (f64, f64, f64) {
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> (Bound<'py, pyo3::types::PyType>, (f64, f64, f64)) {
+        let g = slf.get().inner;
         (
-            self.inner.at_zero(),
-            self.inner.at_infinity(),
-            self.inner.slope_at_zero(),
+            slf.get_type(),
+            (g.at_zero(), g.at_infinity(), g.slope_at_zero()),
         )
     }
 

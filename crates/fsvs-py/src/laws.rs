@@ -54,6 +54,10 @@ pub(crate) fn interaction(name: &str) -> PyResult<InteractionMode> {
 /// ``L(s*, Z*)`` (default), ``"current"`` ``L(s, Z)`` or ``"mean"``; ``dof``: the
 /// actuated axes among ``tx, ty, tz, rx, ry, rz`` (default all; others get 0);
 /// ``rcond``: relative singular-value threshold of the pseudo-inverse.
+///
+/// Calls on one law from several threads run one at a time; ``copy.deepcopy``
+/// copies its state, ``pickle`` rebuilds it from its constructor arguments and
+/// current gain (see ``docs/reliability.md``).
 #[pyclass(module = "fsvs", name = "IBVS", frozen)]
 pub struct Ibvs {
     inner: crate::servo::Shared<core::Ibvs>,
@@ -73,10 +77,10 @@ law_pymethods! {
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
+        #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
         interaction: &str,
         dof: Option<&Bound<'_, PyAny>>,
-        #[pyo3(from_py_with = crate::convert::number)] rcond: f64,
+        #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
         adaptive_gain: Option<Bound<'_, AdaptiveGain>>,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, interaction, dof, rcond, adaptive_gain);
@@ -104,6 +108,10 @@ law_pymethods! {
 /// ``frequencies``: keep the K lowest |k| (order 0, 1, -1, 2, -2, ...; default all N);
 /// ``weights``: K values (one per frequency) or 2K (one per real coefficient,
 /// interleaved Re/Im). With all frequencies and unit weights it equals :class:`IBVS`.
+///
+/// Calls on one law from several threads run one at a time; ``copy.deepcopy``
+/// copies its state, ``pickle`` rebuilds it from its constructor arguments and
+/// current gain (see ``docs/reliability.md``).
 #[pyclass(module = "fsvs", name = "FourierIBVS", frozen)]
 pub struct FourierIbvs {
     inner: crate::servo::Shared<core::FourierIbvs>,
@@ -123,12 +131,12 @@ law_pymethods! {
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
+        #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
         frequencies: Option<&Bound<'_, PyAny>>,
         weights: Option<&Bound<'_, PyAny>>,
         interaction: &str,
         dof: Option<&Bound<'_, PyAny>>,
-        #[pyo3(from_py_with = crate::convert::number)] rcond: f64,
+        #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
         adaptive_gain: Option<Bound<'_, AdaptiveGain>>,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, frequencies, weights, interaction, dof, rcond, adaptive_gain);
@@ -173,6 +181,10 @@ law_pymethods! {
 /// starting point and orientation. ``shift_method``: ``"affine"`` (default),
 /// ``"similarity"`` or ``"phase"``; ``subsample``: align by the sub-sample offset
 /// (band-limited interpolation) instead of the integer shift.
+///
+/// Calls on one law from several threads run one at a time; ``copy.deepcopy``
+/// copies its state, ``pickle`` rebuilds it from its constructor arguments and
+/// current gain (see ``docs/reliability.md``).
 #[pyclass(module = "fsvs", name = "CorrespondenceFreeIBVS", frozen)]
 pub struct CorrespondenceFreeIbvs {
     inner: crate::servo::Shared<core::CorrespondenceFreeIbvs>,
@@ -193,12 +205,12 @@ law_pymethods! {
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
+        #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
         shift_method: &str,
         interaction: &str,
         dof: Option<&Bound<'_, PyAny>>,
         subsample: bool,
-        #[pyo3(from_py_with = crate::convert::number)] rcond: f64,
+        #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
         adaptive_gain: Option<Bound<'_, AdaptiveGain>>,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, shift_method, interaction, dof, subsample, rcond, adaptive_gain);

@@ -3,6 +3,11 @@
 //! One file per concept; each binding checks shapes, converts, runs the core
 //! with the GIL released (`py.detach`) and maps the core's errors onto
 //! specific `ValueError` subclasses. No math lives here.
+//!
+//! A law (and a `ContourRegistration`) keeps its core object behind a mutex
+//! ([`servo::Shared`]): one object shared by Python threads runs its calls one
+//! at a time, waiting for the lock with the GIL released. Laws deep-copy with
+//! their state and pickle by their constructor arguments (`law_pymethods!`).
 
 use pyo3::prelude::*;
 

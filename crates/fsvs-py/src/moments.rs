@@ -84,8 +84,8 @@ pub fn polygon_moments<'py>(
 pub fn moment_features<'py>(
     py: Python<'py>,
     points: &Bound<'py, PyAny>,
-    #[pyo3(from_py_with = crate::convert::number)] desired_area: f64,
-    #[pyo3(from_py_with = crate::convert::number)] depth: f64,
+    #[pyo3(from_py_with = crate::convert::arg::desired_area)] desired_area: f64,
+    #[pyo3(from_py_with = crate::convert::arg::depth)] depth: f64,
     plane: Option<(f64, f64, f64)>,
     invariants: Option<(String, String)>,
     alpha_frequency: Option<&Bound<'py, PyAny>>,
@@ -136,6 +136,10 @@ pub fn moment_features<'py>(
 /// centrally symmetric; ``("ux", "uy")`` with alpha from ``C_f0``, ``f >= 3``, for an
 /// n-fold symmetric one, such as a 5-petal flower). A target without
 /// orientation (a circle) has no ``alpha``: a :class:`MomentError` says so.
+///
+/// Calls on one law from several threads run one at a time; ``copy.deepcopy``
+/// copies its state, ``pickle`` rebuilds it from its constructor arguments and
+/// current gain (see ``docs/reliability.md``).
 #[pyclass(module = "fsvs", name = "MomentsServo", frozen)]
 pub struct MomentsServo {
     inner: crate::servo::Shared<core::MomentsServo>,
@@ -152,13 +156,13 @@ law_pymethods! {
     fn new(
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = crate::convert::number)] depth: f64,
-        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
+        #[pyo3(from_py_with = crate::convert::arg::depth)] depth: f64,
+        #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
         interaction: &str,
         dof: Option<&Bound<'_, PyAny>>,
         desired_plane: Option<(f64, f64, f64)>,
         invariants: Option<(String, String)>,
-        #[pyo3(from_py_with = crate::convert::number)] rcond: f64,
+        #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, interaction, dof, desired_plane, invariants, rcond);
         let mode = crate::laws::interaction(interaction)?;

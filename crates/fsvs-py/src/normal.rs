@@ -27,6 +27,10 @@ pub fn contour_normals<'py>(
 /// ``e_n[i] = n_i . (aligned_i - desired_i)``, ``L_n[i] = n_i^T L_i`` and
 /// ``v = -gain * pinv(L_n) @ e_n`` (``n_i`` the desired contour's unit normals for
 /// ``interaction="desired"``). Velocity screw ``(vx, vy, vz, wx, wy, wz)``, camera frame.
+///
+/// Calls on one law from several threads run one at a time; ``copy.deepcopy``
+/// copies its state, ``pickle`` rebuilds it from its constructor arguments and
+/// current gain (see ``docs/reliability.md``).
 #[pyclass(module = "fsvs", name = "NormalContourIBVS", frozen)]
 pub struct NormalContourIbvs {
     inner: crate::servo::Shared<core::NormalContourIbvs>,
@@ -47,11 +51,11 @@ law_pymethods! {
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
+        #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
         shift_method: &str,
         interaction: &str,
         dof: Option<&Bound<'_, PyAny>>,
-        #[pyo3(from_py_with = crate::convert::number)] rcond: f64,
+        #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, shift_method, interaction, dof, rcond);
         let mode = crate::laws::interaction(interaction)?;

@@ -23,6 +23,10 @@ use crate::servo::law_pymethods;
 /// omitted, estimated from the same registration and the target plane fitted to the
 /// desired points at their depths. ``model``: a denser sampling of the desired outline to
 /// register onto, as for :class:`StraightLineServo`.
+///
+/// Calls on one law from several threads run one at a time; ``copy.deepcopy``
+/// copies its state, ``pickle`` rebuilds it from its constructor arguments and
+/// current gain (see ``docs/reliability.md``).
 #[pyclass(module = "fsvs", name = "PathFollowingServo", frozen)]
 pub struct PathFollowingServo {
     inner: crate::servo::Shared<core::PathFollowingServo>,
@@ -43,12 +47,12 @@ law_pymethods! {
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
         waypoints: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
-        #[pyo3(from_py_with = crate::convert::number)] reach_tolerance_m: f64,
-        #[pyo3(from_py_with = crate::convert::number)] reach_tolerance_deg: f64,
-        #[pyo3(from_py_with = crate::convert::number)] regularization: f64,
+        #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
+        #[pyo3(from_py_with = crate::convert::arg::reach_tolerance_m)] reach_tolerance_m: f64,
+        #[pyo3(from_py_with = crate::convert::arg::reach_tolerance_deg)] reach_tolerance_deg: f64,
+        #[pyo3(from_py_with = crate::convert::arg::regularization)] regularization: f64,
         weight_bounds: Option<(f64, f64)>,
-        #[pyo3(from_py_with = crate::convert::number)] rcond: f64,
+        #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
         correspondence: Option<&str>,
         model: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {

@@ -19,6 +19,10 @@ use crate::servo::law_pymethods;
 /// contour ``(N, 2)`` for :meth:`velocity_from_contour` (the pose from the contour
 /// registration, no correspondence; ``correspondence`` as for
 /// :class:`StraightLineServo`). ``dof``: actuated axes (others get 0).
+///
+/// Calls on one law from several threads run one at a time; ``copy.deepcopy``
+/// copies its state, ``pickle`` rebuilds it from its constructor arguments and
+/// current gain (see ``docs/reliability.md``).
 #[pyclass(module = "fsvs", name = "PBVS", frozen)]
 pub struct Pbvs {
     inner: crate::servo::Shared<core::Pbvs>,
@@ -32,7 +36,7 @@ law_pymethods! {
     #[pyo3(signature = (gain = 0.5, dof = None, plane = None, desired = None, correspondence = None))]
     fn new(
         py: Python<'_>,
-        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
+        #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
         dof: Option<&Bound<'_, PyAny>>,
         plane: Option<(Bound<'_, PyAny>, f64)>,
         desired: Option<&Bound<'_, PyAny>>,

@@ -216,8 +216,8 @@ impl ContourRegistration {
         desired: &Bound<'_, PyAny>,
         candidates: Option<&Bound<'_, PyAny>>,
         max_iterations: Option<&Bound<'_, PyAny>>,
-        #[pyo3(from_py_with = crate::convert::number)] tolerance: f64,
-        #[pyo3(from_py_with = crate::convert::opt_number)] tie_tolerance: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::arg::tolerance)] tolerance: f64,
+        #[pyo3(from_py_with = crate::convert::arg::opt::tie_tolerance)] tie_tolerance: Option<f64>,
     ) -> PyResult<Self> {
         let d = points(desired, "desired")?;
         let opts = options(candidates, max_iterations, tolerance, tie_tolerance)?;
@@ -298,8 +298,8 @@ pub fn register_contours(
     desired: &Bound<'_, PyAny>,
     candidates: Option<&Bound<'_, PyAny>>,
     max_iterations: Option<&Bound<'_, PyAny>>,
-    #[pyo3(from_py_with = crate::convert::number)] tolerance: f64,
-    #[pyo3(from_py_with = crate::convert::opt_number)] tie_tolerance: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::arg::tolerance)] tolerance: f64,
+    #[pyo3(from_py_with = crate::convert::arg::opt::tie_tolerance)] tie_tolerance: Option<f64>,
 ) -> PyResult<Registration> {
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
@@ -325,8 +325,8 @@ pub fn contour_pose<'py>(
     desired_plane: &Bound<'py, PyAny>,
     candidates: Option<&Bound<'py, PyAny>>,
     max_iterations: Option<&Bound<'py, PyAny>>,
-    #[pyo3(from_py_with = crate::convert::number)] tolerance: f64,
-    #[pyo3(from_py_with = crate::convert::opt_number)] tie_tolerance: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::arg::tolerance)] tolerance: f64,
+    #[pyo3(from_py_with = crate::convert::arg::opt::tie_tolerance)] tie_tolerance: Option<f64>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;

@@ -154,7 +154,7 @@ pub fn estimate_rotation(
     model: &str,
     frequencies: Option<&Bound<'_, PyAny>>,
     #[pyo3(from_py_with = max_iterations)] max_iterations: usize,
-    #[pyo3(from_py_with = crate::convert::number)] tolerance_deg: f64,
+    #[pyo3(from_py_with = crate::convert::arg::tolerance_deg)] tolerance_deg: f64,
     initial: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<RotationEstimate> {
     let ax: Axes = axes.parse().py_err()?;

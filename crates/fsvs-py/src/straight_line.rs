@@ -27,6 +27,10 @@ use crate::servo::law_pymethods;
 /// ``model``: with the registration, a denser sampling ``(M, 2)`` of the desired outline
 /// to register onto (the homography then maps ``desired``): an extracted desired contour
 /// resampled to, say, 512 points registers far more accurately than at N = 128.
+///
+/// Calls on one law from several threads run one at a time; ``copy.deepcopy``
+/// copies its state, ``pickle`` rebuilds it from its constructor arguments and
+/// current gain (see ``docs/reliability.md``).
 #[pyclass(module = "fsvs", name = "StraightLineServo", frozen)]
 pub struct StraightLineServo {
     inner: crate::servo::Shared<core::StraightLineServo>,
@@ -46,8 +50,8 @@ law_pymethods! {
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
-        #[pyo3(from_py_with = crate::convert::number)] gain: f64,
-        #[pyo3(from_py_with = crate::convert::opt_number)] rotation_gain: Option<f64>,
+        #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
+        #[pyo3(from_py_with = crate::convert::arg::opt::rotation_gain)] rotation_gain: Option<f64>,
         dof: Option<&Bound<'_, PyAny>>,
         estimator: &str,
         shift_method: Option<&str>,
