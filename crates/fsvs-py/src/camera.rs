@@ -15,9 +15,10 @@ use crate::errors::MapPyErr;
     module = "fsvs",
     name = "CameraIntrinsics",
     frozen,
+    eq,
     skip_from_py_object
 )]
-#[derive(Clone)]
+#[derive(Clone, PartialEq)]
 pub struct CameraIntrinsics {
     pub(crate) inner: Core,
 }
@@ -29,6 +30,14 @@ impl CameraIntrinsics {
         Ok(Self {
             inner: Core::new(fx, fy, cx, cy).py_err()?,
         })
+    }
+
+    /// Pickles (and copies) by the four constructor arguments.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> (Bound<'py, pyo3::types::PyType>, (f64, f64, f64, f64)) {
+        let c = slf.get().inner;
+        (slf.get_type(), (c.fx, c.fy, c.cx, c.cy))
     }
 
     /// Horizontal focal length, pixels.

@@ -412,3 +412,92 @@ pub fn fields_dict<'py>(
     }
     Ok(d)
 }
+
+/// A real number argument: anything
+/// ``float()`` takes except a bool (``True`` is not a gain, a tolerance or a
+/// count: a `TypeError`, which pyo3 prefixes with the argument's name). An
+/// integer beyond the double range rounds to ±inf, as IEEE rounding does, so the
+/// core's range check names the parameter (no `OverflowError` from the conversion).
+fn number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    if obj.is_instance_of::<PyBool>() {
+        return Err(pyo3::exceptions::PyTypeError::new_err(
+            "expected a real number, got a bool",
+        ));
+    }
+    match obj.extract::<f64>() {
+        Ok(v) => Ok(v),
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) => {
+            // only an integer overflows float(): its sign gives the infinity
+            let negative = obj.lt(0).unwrap_or(false);
+            Ok(if negative {
+                f64::NEG_INFINITY
+            } else {
+                f64::INFINITY
+            })
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// [`number`] for a setter or a call whose value pyo3 does not name: the
+/// `TypeError` names `name`.
+pub fn named_number(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    number(obj).map_err(|e| {
+        Python::attach(|py| {
+            if e.is_instance_of::<pyo3::exceptions::PyTypeError>(py) {
+                pyo3::exceptions::PyTypeError::new_err(format!("{name}: {}", e.value(py)))
+            } else {
+                e
+            }
+        })
+    })
+}
+
+/// The `#[pyo3(from_py_with = ...)]` extractors of the real-number arguments, one
+/// per argument name ([`named_number`] under that name), so the
+/// `TypeError` of a bool names the argument in its message.
+pub mod arg {
+    use pyo3::prelude::*;
+
+    macro_rules! numbers {
+        ($($name:ident),* $(,)?) => {$(
+            #[doc = concat!("The real number `", stringify!($name), "`.")]
+            pub fn $name(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+                crate::convert::named_number(obj, stringify!($name))
+            }
+        )*};
+    }
+    macro_rules! opt_numbers {
+        ($($name:ident),* $(,)?) => {$(
+            #[doc = concat!("The optional real number `", stringify!($name), "`.")]
+            pub fn $name(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+                if obj.is_none() {
+                    Ok(None)
+                } else {
+                    crate::convert::named_number(obj, stringify!($name)).map(Some)
+                }
+            }
+        )*};
+    }
+
+    numbers!(
+        gain,
+        rcond,
+        depth,
+        desired_area,
+        tolerance,
+        tolerance_deg,
+        reach_tolerance_m,
+        reach_tolerance_deg,
+        regularization,
+        at_zero,
+        at_infinity,
+        slope_at_zero,
+        x,
+    );
+    /// Optional real numbers: `None` stays `None`.
+    pub mod opt {
+        use pyo3::prelude::*;
+        opt_numbers!(rotation_gain, tie_tolerance);
+    }
+}
