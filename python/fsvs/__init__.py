@@ -19,6 +19,8 @@ metres and degrees (theta-u).
 from ._fsvs import (
     IBVS,
     MAX_RENDER_PIXELS,
+    MIN_CONTOUR_POINTS,
+    MIN_FEATURE_POINTS,
     PBVS,
     AdaptiveGain,
     AmbiguousContourError,
@@ -88,6 +90,8 @@ from .sim import SimulationResult, simulate
 __all__ = [
     "IBVS",
     "MAX_RENDER_PIXELS",
+    "MIN_CONTOUR_POINTS",
+    "MIN_FEATURE_POINTS",
     "PBVS",
     "AdaptiveGain",
     "AmbiguousContourError",

@@ -26,6 +26,8 @@ _Depth = Union[float, npt.ArrayLike]
 
 __all__ = [
     "MAX_RENDER_PIXELS",
+    "MIN_CONTOUR_POINTS",
+    "MIN_FEATURE_POINTS",
     "AdaptiveGain",
     "AmbiguousContourError",
     "BorderContactError",
@@ -94,6 +96,10 @@ __all__ = [
 __version__: str
 #: The largest image :func:`render_polygons` renders (width * height, pixels).
 MAX_RENDER_PIXELS: int
+#: the fewest points of a contour (the contour functions and contour laws)
+MIN_CONTOUR_POINTS: int
+#: the fewest points of point IBVS (a rank-6 interaction matrix: the four-point target works)
+MIN_FEATURE_POINTS: int
 
 class FsvsError(ValueError):
     """Base class of every error raised by the core."""

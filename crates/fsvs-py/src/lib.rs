@@ -37,6 +37,8 @@ fn _fsvs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
     m.add("MAX_RENDER_PIXELS", fsvs_core::image::render::MAX_PIXELS)?;
+    m.add("MIN_CONTOUR_POINTS", fsvs_core::contour::MIN_POINTS)?;
+    m.add("MIN_FEATURE_POINTS", fsvs_core::contour::MIN_FEATURE_POINTS)?;
     m.add_class::<camera::CameraIntrinsics>()?;
     m.add_class::<shift::ShiftEstimate>()?;
     m.add_class::<rotation::RotationEstimate>()?;

@@ -1,11 +1,14 @@
-"""Point counts the core requires of its inputs (one place for the Python side).
+"""Limits of the inputs: the core's point counts, and the bounds of a simulated run.
 
-The core (:mod:`fsvs._fsvs`) checks these itself and does not export them as
-constants; they are written here once so that the scenario checker, the target
-builders and the image commands give the same rule before a core call.
+The point counts are the core's (:mod:`fsvs._fsvs` exports them; the core checks
+them itself): the scenario checker, the target builders and the image commands name
+the key with them before a core call. The run's bounds are the Python layer's own.
 """
 
 from __future__ import annotations
+
+from .._fsvs import MIN_CONTOUR_POINTS
+from .._fsvs import MIN_FEATURE_POINTS as MIN_POINT_FEATURES
 
 __all__ = [
     "MAX_ITERATIONS",
@@ -14,11 +17,6 @@ __all__ = [
     "MIN_CONTOUR_POINTS",
     "MIN_POINT_FEATURES",
 ]
-
-#: The contour functions and contour laws need at least this many points.
-MIN_CONTOUR_POINTS = 8
-#: Point IBVS (and a target given as points) needs at least this many points.
-MIN_POINT_FEATURES = 3
 
 # Bounds of a simulated run (docs/scenarios.md, "Bounds"): values beyond them are
 # refused when the file is read, naming the key, instead of running out of memory
