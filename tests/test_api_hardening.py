@@ -322,3 +322,24 @@ def test_one_registration_shared_by_threads_serializes_its_calls() -> None:
     for th in threads:
         th.join()
     assert not errors, errors[:3]
+
+
+@pytest.mark.parametrize("correspondence", ["registration", "shift", "given"])
+def test_straight_line_servo_keeps_its_state_when_a_call_raises(correspondence: str) -> None:
+    """A call that raises changes no getter (it failed after the alignment with the given
+    correspondence: aligned and error_rms moved; issue 17)."""
+    law = fsvs.StraightLineServo(D, 1.0, correspondence=correspondence)
+    good = D * 1.02 if correspondence == "given" else np.roll(D, 3, axis=0) * 1.02
+    collinear = np.column_stack([np.linspace(0.0, 0.1, 64), np.linspace(0.0, 0.1, 64)])
+    names = ("aligned", "angles_deg", "error_rms", "rotation", "shift", "applied_gain")
+    bads = [np.full((64, 2), 0.1), collinear, D * 1e-200]
+    if correspondence != "registration":  # the registration takes any length
+        bads.append(np.vstack([D, D[:5]]))
+    for bad in bads:
+        law.velocity(good)
+        before = {n: np.array(getattr(law, n)) for n in names}
+        with pytest.raises(ValueError):
+            law.velocity(bad)
+        for n in names:
+            np.testing.assert_array_equal(np.array(getattr(law, n)), before[n], err_msg=n)
+        np.testing.assert_array_equal(law.velocity(good), law.velocity(good))

@@ -103,6 +103,11 @@ pub struct Aligner {
     aligned: Vec<Point2>,
     homography: Option<Matrix3<f64>>,
     shift: usize,
+    /// The state before the last successful [`align`](Self::align), for
+    /// [`revert`](Self::revert) (the buffers are swapped, never reallocated).
+    previous: Vec<Point2>,
+    previous_homography: Option<Matrix3<f64>>,
+    previous_shift: usize,
 }
 
 impl Aligner {
@@ -123,6 +128,9 @@ impl Aligner {
             aligned: desired.to_vec(),
             homography: None,
             shift: 0,
+            previous: desired.to_vec(),
+            previous_homography: None,
+            previous_shift: 0,
         })
     }
 
@@ -159,6 +167,29 @@ impl Aligner {
     /// desired[m]`). `Given` and `Shift` need `N` points; `Registered` any count
     /// from 8 (the current contour is validated: finite, not constant or collinear).
     pub fn align(&mut self, current: &[Point2]) -> Result<&[Point2], RegistrationError> {
+        // the last state moves to `previous`; a failed call puts it back, so that an
+        // error leaves the aligner (and the law's getters) as they were
+        std::mem::swap(&mut self.aligned, &mut self.previous);
+        let (homography, shift) = (self.homography, self.shift);
+        if let Err(err) = self.align_into(current) {
+            std::mem::swap(&mut self.aligned, &mut self.previous);
+            (self.homography, self.shift) = (homography, shift);
+            return Err(err);
+        }
+        (self.previous_homography, self.previous_shift) = (homography, shift);
+        Ok(&self.aligned)
+    }
+
+    /// Undoes the last successful [`align`](Self::align): for a law whose step fails
+    /// after the alignment, so that the failed call changes nothing (call it at most
+    /// once after an `align`).
+    pub fn revert(&mut self) {
+        std::mem::swap(&mut self.aligned, &mut self.previous);
+        self.homography = self.previous_homography;
+        self.shift = self.previous_shift;
+    }
+
+    fn align_into(&mut self, current: &[Point2]) -> Result<(), RegistrationError> {
         let n = self.desired.len();
         match &mut self.stage {
             Stage::Given => {
@@ -201,7 +232,7 @@ impl Aligner {
                 self.homography = Some(h);
             }
         }
-        Ok(&self.aligned)
+        Ok(())
     }
 
     /// Forgets the last homography (the prior of the next registration): call it

@@ -123,6 +123,11 @@ impl Gain {
         self.applied
     }
 
+    /// Restores the applied gain of an earlier call.
+    pub(crate) fn restore_applied(&mut self, applied: f64) {
+        self.applied = applied;
+    }
+
     /// `λ` for a call: the schedule's value at the RMS point error `rms()` (evaluated
     /// only with a schedule: it is an O(N) norm on the control path), or the
     /// constant; remembered as the applied gain.

@@ -151,6 +151,11 @@ impl Servo {
         self.gain.for_error(size)
     }
 
+    /// Puts back the applied gain of an earlier call (a law's failed step changes nothing).
+    pub(crate) fn set_applied_gain(&mut self, applied: f64) {
+        self.gain.restore_applied(applied);
+    }
+
     /// `scale·P·e` with the desired pseudo-inverse `P` (`6 × m`) and `e` (`m`).
     pub(crate) fn apply_desired(&self, e: &DVector<f64>, scale: f64) -> Result<Twist, LawError> {
         let p = self

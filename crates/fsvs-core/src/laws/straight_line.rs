@@ -120,6 +120,8 @@ pub struct StraightLineServo {
     derotated: Vec<Point2>,
     rotation: Matrix3<f64>,
     error_sq: f64,
+    /// Whether the current call has aligned the contour (to revert it if the call fails).
+    aligner_moved: bool,
 }
 
 impl StraightLineServo {
@@ -196,6 +198,7 @@ impl StraightLineServo {
             derotated: vec![[0.0; 2]; n],
             rotation: Matrix3::identity(),
             error_sq: 0.0,
+            aligner_moved: false,
         })
     }
 
@@ -258,8 +261,26 @@ impl StraightLineServo {
 
     /// The velocity screw for `current`.
     pub fn velocity(&mut self, current: &[Point2]) -> Result<Twist, LawError> {
+        // a call that fails leaves every getter as it was (the alignment reverted)
+        let (error_sq, rotation, applied) =
+            (self.error_sq, self.rotation, self.servo.applied_gain());
+        let out = self.step(current);
+        if out.is_err() {
+            if self.aligner_moved {
+                self.aligner.revert();
+            }
+            self.error_sq = error_sq;
+            self.rotation = rotation;
+            self.servo.set_applied_gain(applied);
+        }
+        out
+    }
+
+    fn step(&mut self, current: &[Point2]) -> Result<Twist, LawError> {
+        self.aligner_moved = false;
         let n = self.n;
         let aligned = self.aligner.align(current)?;
+        self.aligner_moved = true;
         self.error_sq = aligned
             .iter()
             .zip(&self.desired)
