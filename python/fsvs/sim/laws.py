@@ -78,7 +78,6 @@ class LawSettings:
     """The parameters every law's construction shares, from the scenario and the host."""
 
     gain: float
-    adaptive: Optional[AdaptiveGain]
     dof: list[str]
     #: the depth with the true correspondence: the scenario's constant or the desired depths
     depth: Depth
@@ -103,7 +102,6 @@ def _ibvs(host: LawHost, p: LawSettings) -> Law:
     s = host.scenario
     return IBVS(
         host.desired, p.depth, gain=p.gain, interaction=s.interaction, dof=p.dof,
-        adaptive_gain=p.adaptive,
     )  # fmt: skip
 
 
@@ -111,7 +109,7 @@ def _fourier_ibvs(host: LawHost, p: LawSettings) -> Law:
     s = host.scenario
     return FourierIBVS(
         host.desired, p.depth, gain=p.gain, frequencies=s.frequencies,
-        interaction=s.interaction, dof=p.dof, adaptive_gain=p.adaptive,
+        interaction=s.interaction, dof=p.dof,
     )  # fmt: skip
 
 
@@ -122,7 +120,7 @@ def _correspondence_free(host: LawHost, p: LawSettings) -> Law:
         return law
     return CorrespondenceFreeIBVS(
         host.listed_desired, p.shifted_depth, gain=p.gain, shift_method=s.shift_method,
-        interaction=s.interaction, dof=p.dof, adaptive_gain=p.adaptive,
+        interaction=s.interaction, dof=p.dof,
     )  # fmt: skip
 
 
@@ -268,7 +266,6 @@ def build_law(host: LawHost) -> Law:
         if spec is not None:
             settings = LawSettings(
                 gain=s.adaptive_gain[1] if s.adaptive_gain is not None else s.gain,
-                adaptive=adaptive,
                 dof=list(s.dof),
                 depth=depth,
                 # The desired depths in the order of the listed desired contour.

@@ -120,8 +120,6 @@ pub struct StraightLineServo {
     derotated: Vec<Point2>,
     rotation: Matrix3<f64>,
     error_sq: f64,
-    /// Whether the current call has aligned the contour (to revert it if the call fails).
-    aligner_moved: bool,
 }
 
 impl StraightLineServo {
@@ -198,7 +196,6 @@ impl StraightLineServo {
             derotated: vec![[0.0; 2]; n],
             rotation: Matrix3::identity(),
             error_sq: 0.0,
-            aligner_moved: false,
         })
     }
 
@@ -261,14 +258,14 @@ impl StraightLineServo {
 
     /// The velocity screw for `current`.
     pub fn velocity(&mut self, current: &[Point2]) -> Result<Twist, LawError> {
-        // a call that fails leaves every getter as it was (the alignment reverted)
+        // a failed alignment leaves the aligner as it was; a step that fails after it
+        // reverts it, so a call that raises changes no getter
+        self.aligner.align(current)?;
         let (error_sq, rotation, applied) =
             (self.error_sq, self.rotation, self.servo.applied_gain());
-        let out = self.step(current);
+        let out = self.step();
         if out.is_err() {
-            if self.aligner_moved {
-                self.aligner.revert();
-            }
+            self.aligner.revert();
             self.error_sq = error_sq;
             self.rotation = rotation;
             self.servo.set_applied_gain(applied);
@@ -276,11 +273,10 @@ impl StraightLineServo {
         out
     }
 
-    fn step(&mut self, current: &[Point2]) -> Result<Twist, LawError> {
-        self.aligner_moved = false;
+    /// The law on the contour just aligned.
+    fn step(&mut self) -> Result<Twist, LawError> {
         let n = self.n;
-        let aligned = self.aligner.align(current)?;
-        self.aligner_moved = true;
+        let aligned = self.aligner.aligned();
         self.error_sq = aligned
             .iter()
             .zip(&self.desired)
