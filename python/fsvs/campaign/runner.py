@@ -225,18 +225,21 @@ def run_campaign(
                     max_workers=count, initializer=_ignore_sigint
                 ) as pool:
                     futures = [pool.submit(_run_chunk, chunk) for chunk in _chunks(jobs, count)]
+                    collected: set[concurrent.futures.Future[Any]] = set()
                     try:
                         for future in concurrent.futures.as_completed(futures):
                             collect(future.result())
+                            collected.add(future)
                     except BaseException:
                         for future in futures:
                             future.cancel()
                         # the chunks already running finish: keep them in the journal
+                        # (once each; a second Ctrl-C stops waiting for them)
                         for future in futures:
-                            if not future.cancelled():
+                            if not future.cancelled() and future not in collected:
                                 try:
                                     collect(future.result())
-                                except BaseException:  # noqa: BLE001 - the first error wins
+                                except Exception:  # noqa: BLE001 - the first error wins
                                     pass
                         raise
     finally:
