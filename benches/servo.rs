@@ -22,7 +22,7 @@ use fsvs_core::laws::{
     PbvsOptions, RotationSource, ServoOptions, StraightLineOptions, StraightLineServo,
 };
 use fsvs_core::moments::Plane;
-use fsvs_core::registration::{ContourRegistration, RegistrationOptions};
+use fsvs_core::registration::{contour_pose, ContourRegistration, RegistrationOptions};
 use fsvs_core::rotation::{Axes, RotationEstimator, RotationModel, RotationOptions};
 use fsvs_core::shift::{ShiftEstimator, ShiftMethod};
 use fsvs_core::Point2;
@@ -247,6 +247,11 @@ fn bench_registration(cr: &mut Criterion) {
                 b.iter(|| reg.register(black_box(c)))
             });
         }
+        // contour_pose: the registration, then the pose fitted with the plane known
+        let (normal, distance) = (nalgebra::Vector3::z(), 1.0);
+        g.bench_with_input(BenchmarkId::new("pose_resampled", n), &other, |b, c| {
+            b.iter(|| contour_pose(&mut reg, black_box(c), &normal, distance))
+        });
     }
     g.finish();
 }

@@ -249,18 +249,24 @@ def test_a_16_bit_png_is_read_at_full_depth(rendered: Path, tmp_path: Path) -> N
 # Ctrl-C
 
 
-def _interrupt(args: list[str], wait_for: Path, cwd: Path) -> subprocess.CompletedProcess[str]:
+def _interrupt(
+    args: list[str], wait_for: Path, cwd: Path, settle: float = 1.0
+) -> subprocess.CompletedProcess[str]:
+    # Ctrl-C as a terminal sends it: the child starts with SIGINT's default action even
+    # when this test runs in a background job (where the shell ignores SIGINT, and a
+    # child inherits that, as `fsvs` started with `&` would)
     proc = subprocess.Popen(
         [sys.executable, "-m", "fsvs", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         cwd=cwd,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 120
     while not wait_for.exists() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
-    time.sleep(1.0)
+    time.sleep(settle)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
@@ -273,7 +279,10 @@ def test_ctrl_c_in_run_exits_130_with_one_line(tmp_path: Path) -> None:
         "paper-fig5-noise",
         ("max_iterations = 3000", "max_iterations = 1000000"),
     )
-    done = _interrupt(["run", str(path), "--out", "out", "--no-plots"], tmp_path, tmp_path)
+    # interrupted in the loop (the imports take about 0.6 s on an idle machine)
+    done = _interrupt(
+        ["run", str(path), "--out", "out", "--no-plots"], tmp_path, tmp_path, settle=3.0
+    )
     assert done.returncode == 130, done.stderr[-2000:]
     assert "Traceback" not in done.stderr
     assert done.stderr.strip().splitlines()[-1] == "fsvs: interrupted", done.stderr[-500:]

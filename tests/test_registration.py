@@ -583,53 +583,96 @@ def test_contour_pose_is_exact_on_projected_points() -> None:
     assert not bad, _report(bad, 60, "exact poses off")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="open (registration from images): the pose of a 16 cm target at 1 m from "
-    "extracted contours is ill-conditioned (about 100 mm of pose error per pixel of "
-    "transfer error); on the core's exact-coverage renders the median is 0.70 mm / "
-    "0.039 deg (1.6 mm / 0.09 deg with the supersampled renderer) but the maximum is "
-    "29 mm / 1.5 deg over 174 views (1 mm / 0.1 deg required). The pose "
-    "from projected points is exact (test_contour_pose_is_exact_on_projected_points); "
-    "the floor is the extraction's sub-pixel error",
-)
-def test_contour_pose_on_sharp_renders() -> None:
+#: contour sizes at which the pose must be within POSE_TOL_M / POSE_TOL_DEG
+POSE_SAMPLE_COUNTS = (256, 512)
+
+
+@functools.cache
+def pose_views(n_points: int) -> tuple[tuple[RenderedView, np.ndarray, np.ndarray], ...]:
+    """The sharp views with the desired camera at 1 m, both contours extracted again at
+    ``n_points``: (view, current, desired)."""
+    out = []
+    for v in rendered_views("sharp")[0]:
+        if DESIRED_POSES[v.desired_index].distance != 1.0:
+            continue
+        planar = blob_outline(v.seed, OUTLINE_POINTS)
+        current, desired = (
+            imaging.extract_contour(imaging.render_target(m, planar, CAMERA), CAMERA, n_points)
+            for m in (v.cMo, v.dMo)
+        )
+        out.append((v, current, desired))
+    return tuple(out)
+
+
+def _pose_errors(
+    triples: Any,
+) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """(translation errors in m, rotation errors in deg, mismatches of the reused
+    registration) of contour_pose against dMo inv(cMo)."""
+    translation, rotation, mismatch = [], [], []
+    for v, current, desired in triples:
+        n, d = numpy_plane(v.dMo)
+        plane = np.array([*n, d])
+        estimate = fsvs.contour_pose(current, desired, plane)
+        reused = fsvs.ContourRegistration(desired).pose(current, plane)
+        if not np.allclose(reused, estimate, rtol=0.0, atol=1e-12):
+            mismatch.append(
+                f"ContourRegistration.pose differs by {np.max(np.abs(reused - estimate)):.2e} "
+                f"for {v.describe()}"
+            )
+        t, a = pose_error(estimate, v.dMo @ rigid_inverse(v.cMo))
+        translation.append(t)
+        rotation.append(a)
+    return np.array(translation), np.array(rotation), mismatch
+
+
+@pytest.mark.parametrize("n_points", POSE_SAMPLE_COUNTS)
+def test_contour_pose_on_sharp_renders(n_points: int, record_property: Any) -> None:
     """contour_pose within 1 mm and 0.1 deg of dMo inv(cMo), desired camera at 1 m
-    (fronto-parallel or tilted by 20 deg), >= 50 sharp views; ContourRegistration.pose
-    gives the same pose."""
+    (fronto-parallel or tilted by 20 deg), >= 150 sharp 640x480 views (tilt <= 50 deg,
+    in-plane +-180 deg), both contours extracted at 256 or 512 points (the image loop
+    registers 4 N = 512); ContourRegistration.pose gives the same pose."""
+    triples = pose_views(n_points)
+    assert len(triples) >= 150
+    t, a, mismatch = _pose_errors(triples)
+    record_property("translation_max_mm", float(t.max() * 1e3))
+    record_property("rotation_max_deg", float(a.max()))
+    bad = [
+        f"pose error {ti * 1e3:.3f} mm, {ai:.4f} deg for {v.describe()}"
+        for (v, _, _), ti, ai in zip(triples, t, a)
+        if not (ti <= POSE_TOL_M and ai <= POSE_TOL_DEG)
+    ]
+    print(
+        f"\ncontour_pose ({len(triples)} sharp views, N = {n_points}, desired at 1 m): "
+        f"translation median {np.median(t) * 1e3:.4f} mm, max {t.max() * 1e3:.4f} mm; "
+        f"rotation median {np.median(a):.5f} deg, max {a.max():.5f} deg"
+    )
+    assert not mismatch, _report(mismatch, len(triples), "reused registrations off")
+    assert not bad, _report(bad, len(triples), "poses off")
+
+
+def test_contour_pose_from_128_points_is_at_the_floor_of_its_data() -> None:
+    """With 128 or 256 points per contour (the transfer tests' views) the pose is as good
+    as those points allow, not 1 mm everywhere: median within 0.25 mm / 0.015 deg,
+    at most 2 % of the views over 1 mm, none over 2.5 mm or 0.1 deg. Why: the
+    Cramér-Rao bound of the 6 pose parameters for 128 points with the extraction's
+    0.012 px RMS error (both contours) has a translation standard deviation of 0.2 mm
+    median but up to 2 mm for small distant views (``docs/conventions.md``)."""
     views = [
         v for v in rendered_views("sharp")[0] if DESIRED_POSES[v.desired_index].distance == 1.0
     ]
-    assert len(views) >= 50
-    transfer = {id(v): e for v, (e, _, _) in zip(*rendered_views_and_results("sharp"))}
-    translation, rotation, bad = [], [], []
-    for v in views:
-        n, d = numpy_plane(v.dMo)
-        plane = np.array([*n, d])
-        truth = v.dMo @ rigid_inverse(v.cMo)
-        estimate = fsvs.contour_pose(v.current, v.desired, plane)
-        reused = fsvs.ContourRegistration(v.desired).pose(v.current, plane)
-        t, a = pose_error(estimate, truth)
-        translation.append(t)
-        rotation.append(a)
-        problems = []
-        if not (t <= POSE_TOL_M and a <= POSE_TOL_DEG):
-            problems.append(
-                f"pose error {t * 1e3:.3f} mm, {a:.4f} deg (transfer {transfer[id(v)]:.4f} px)"
-            )
-        if not np.allclose(reused, estimate, rtol=0.0, atol=1e-12):
-            problems.append(
-                f"ContourRegistration.pose differs by {np.max(np.abs(reused - estimate)):.2e}"
-            )
-        if problems:
-            bad.append(f"{', '.join(problems)} for {v.describe()}")
-    t_mm, a_deg = 1e3 * np.array(translation), np.array(rotation)
+    assert len(views) >= 150
+    t, a, mismatch = _pose_errors((v, v.current, v.desired) for v in views)
     print(
-        f"\ncontour_pose ({len(views)} sharp views, desired at 1 m): translation median "
-        f"{np.median(t_mm):.4f} mm, max {t_mm.max():.4f} mm; rotation median "
-        f"{np.median(a_deg):.5f} deg, max {a_deg.max():.5f} deg"
+        f"\ncontour_pose ({len(views)} sharp views, N = 128/256): translation median "
+        f"{np.median(t) * 1e3:.4f} mm, max {t.max() * 1e3:.4f} mm, "
+        f"{int(np.sum(t > POSE_TOL_M))} over 1 mm; rotation median {np.median(a):.5f} deg, "
+        f"max {a.max():.5f} deg"
     )
-    assert not bad, _report(bad, len(views), "poses off")
+    assert not mismatch, _report(mismatch, len(views), "reused registrations off")
+    assert np.median(t) <= 0.25e-3 and np.median(a) <= 0.015
+    assert np.sum(t > POSE_TOL_M) <= 0.02 * len(views)
+    assert t.max() <= 2.5e-3 and a.max() <= POSE_TOL_DEG
 
 
 def test_reused_registration_matches_one_shot_calls() -> None:

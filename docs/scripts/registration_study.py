@@ -127,6 +127,79 @@ def poses(rows: dict[str, list]) -> None:
         )
 
 
+def _normal_errors(points: np.ndarray, outline: np.ndarray) -> np.ndarray:
+    """Distance (normalized units) of each point to the closed polygon ``outline``."""
+    a, b = outline, np.roll(outline, -1, axis=0)
+    best = np.full(len(points), np.inf)
+    for ai, bi in zip(a, b):
+        ab = bi - ai
+        along = np.clip((points - ai) @ ab / (ab @ ab), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(points - ai - along[:, None] * ab, axis=1))
+    return best
+
+
+def _crb_translation(t: ModuleType, v: object, n_points: int, sigma: float) -> float:
+    """Cramér-Rao standard deviation (m) of ``ctd`` from n_points desired points mapped
+    onto the current contour, with white normal noise of ``sigma`` (normalized units)."""
+    n, d = t.numpy_plane(v.dMo)  # type: ignore[attr-defined]
+    cMd = t.rigid_inverse(v.dMo @ t.rigid_inverse(v.cMo))  # type: ignore[attr-defined]
+    xd = t.pinhole(v.dMo, t.blob_outline(v.seed, n_points))  # type: ignore[attr-defined]
+    xd = np.column_stack([xd, np.ones(len(xd))])
+
+    def mapped(x: np.ndarray) -> np.ndarray:
+        w = x[:3]  # first order: the central difference at 0 is exact
+        r = (np.eye(3) + np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])) @ cMd[
+            :3, :3
+        ]
+        q = xd @ (r + np.outer(cMd[:3, 3] + x[3:], n) / d).T
+        return q[:, :2] / q[:, 2:]
+
+    p0 = mapped(np.zeros(6))
+    tangent = np.roll(p0, -1, axis=0) - np.roll(p0, 1, axis=0)
+    normal = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    jac = np.empty((len(p0), 6))
+    for k in range(6):
+        e = np.zeros(6)
+        e[k] = 1e-7
+        jac[:, k] = np.sum((mapped(e) - mapped(-e)) * normal, axis=1) / 2e-7
+    cov = sigma**2 * np.linalg.inv(jac.T @ jac)
+    return float(np.sqrt(np.trace(cov[3:, 3:])))
+
+
+def pose_floor(t: ModuleType) -> None:
+    """contour_pose from the sharp views at 1 m with both contours extracted at N points,
+    next to the Cramér-Rao bound of N points with the extraction's measured error."""
+    print()
+    print(
+        "| N per contour | views | extraction RMS (px) | translation median / max (mm) "
+        "| rotation median / max (deg) | over 1 mm or 0.1 deg | CRB translation std "
+        "median / max (mm) |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for n_points in (128, 256, 512):
+        triples = t.pose_views(n_points)
+        errors, residuals, bounds = [], [], []
+        for v, current, desired in triples:
+            n, d = t.numpy_plane(v.dMo)
+            cdMc = fsvs.contour_pose(current, desired, [*n, d])
+            errors.append(t.pose_error(cdMc, v.dMo @ t.rigid_inverse(v.cMo)))
+            outline_c = t.pinhole(v.cMo, t.blob_outline(v.seed, t.OUTLINE_POINTS))
+            e_c = _normal_errors(current, outline_c)
+            e_d = _normal_errors(desired, v.outline)
+            sigma = float(np.sqrt(np.mean(e_c**2) + np.mean(e_d**2)))
+            residuals.append(sigma / np.sqrt(2.0))
+            bounds.append(_crb_translation(t, v, n_points, sigma))
+        err = np.array(errors)
+        mm, deg, crb = 1e3 * err[:, 0], err[:, 1], 1e3 * np.array(bounds)
+        over = int(np.sum((mm > 1.0) | (deg > 0.1)))
+        print(
+            f"| {n_points} | {len(triples)} | {np.median(residuals) * t.FOCAL_PX:.4f} | "
+            f"{np.median(mm):.3f} / {mm.max():.3f} | {np.median(deg):.4f} / {deg.max():.4f} | "
+            f"{over} | {np.median(crb):.3f} / {crb.max():.3f} |"
+        )
+
+
 def timing(t: ModuleType, repeat: int) -> None:
     """One call on two N = 256 contours: extracted (sharp renders) and projected points."""
     extracted = next(v for v in t.rendered_views("sharp")[0] if v.n_current == v.n_desired == 256)
@@ -171,6 +244,7 @@ def main() -> None:
     rows = accuracy(t, args.views)
     by_counts(t, args.views, rows)
     poses(rows)
+    pose_floor(t)
     timing(t, args.repeat)
     print()
     print(

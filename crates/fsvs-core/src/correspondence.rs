@@ -22,9 +22,11 @@
 //!   or tracked markers). Named so because a camera does not provide it.
 //!
 //! The pose of the current camera in the desired frame follows from the same
-//! homography and the target plane in the desired frame
-//! ([`Aligner::pose`], [`decompose_homography`]); with a given or shifted
-//! correspondence the homography is the DLT fit of the aligned points.
+//! alignment and the target plane in the desired frame ([`Aligner::pose`]):
+//! with the registration, the pose fitted to the registration's residual with
+//! the plane known ([`ContourRegistration::refine_pose`]); with a given or
+//! shifted correspondence the DLT fit of the aligned points, decomposed
+//! ([`decompose_homography`](crate::geometry::decompose_homography)).
 
 use std::str::FromStr;
 
@@ -261,13 +263,23 @@ impl Aligner {
     }
 
     /// The pose of the current camera in the desired frame, `cdMc`, from the last
-    /// call's homography and the target plane `nᵀP = d` in the desired frame.
+    /// call and the target plane `nᵀP = d` in the desired frame: with the
+    /// registration, its pose fitted with the plane known
+    /// ([`ContourRegistration::refine_pose`]); otherwise (and after a
+    /// [`revert`](Self::revert)) the decomposition of the homography
+    /// ([`homography_pose`]).
     pub fn pose(
-        &self,
+        &mut self,
         normal: &Vector3<f64>,
         distance: f64,
-    ) -> Result<Matrix4<f64>, GeometryError> {
-        homography_pose(&self.homography()?, normal, distance)
+    ) -> Result<Matrix4<f64>, RegistrationError> {
+        let h = self.homography()?;
+        if let Stage::Registered(reg) = &mut self.stage {
+            if reg.last_homography() == Some(&h) {
+                return Ok(reg.refine_pose(normal, distance)?.pose);
+            }
+        }
+        Ok(homography_pose(&h, normal, distance)?)
     }
 }
 

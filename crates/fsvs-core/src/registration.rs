@@ -4,7 +4,7 @@
 //!
 //! The homography maps the desired contour onto the current one,
 //! `[x_c, y_c, 1]ᵀ ∝ H·[x_d, y_d, 1]ᵀ` (the convention of
-//! [`estimate_homography`]). The two contours need not correspond point by
+//! [`estimate_homography`](crate::geometry::estimate_homography)). The two contours need not correspond point by
 //! point: they may be projections of the same target points listed from
 //! different starts (a cyclic shift), or two independent arc-length samplings
 //! of the outline (contours extracted from two images), with different lengths.
@@ -44,7 +44,10 @@ use thiserror::Error;
 use crate::contour::{
     resample_segments_into, reverse_keep_first, validate, ContourError, MAX_POINTS,
 };
-use crate::geometry::{check_plane, homography_pose, normalization, GeometryError};
+use crate::geometry::{
+    check_plane, compose, decompose_homography, inverse_rigid, normalization, so3_exp,
+    GeometryError,
+};
 use crate::shift::{
     smallest_rotation, ShiftError, ShiftEstimator, ShiftMethod, CANDIDATE_FACTOR,
     DEFAULT_TIE_TOLERANCE, MAX_RERANK, TIE_FLOOR, WIDE_CANDIDATE_FACTOR,
@@ -98,6 +101,9 @@ pub enum RegistrationError {
          (are they views of the same planar contour?)"
     )]
     NoHomography,
+    /// A pose was asked for before a registration succeeded.
+    #[error("no registration to take the pose of: register a current contour first")]
+    NotRegistered,
 }
 
 /// Options of [`ContourRegistration`] (defaults: `RegistrationOptions::default()`).
@@ -385,6 +391,18 @@ pub struct ContourRegistration {
     nearest: Vec<usize>,
     /// `nearest` of the best candidate.
     best_nearest: Vec<usize>,
+    /// The last successful registration's state, for [`refine_pose`](Self::refine_pose).
+    last: Option<Last>,
+}
+
+/// What [`ContourRegistration::refine_pose`] needs of the last registration (its
+/// current polyline and nearest segments stay in the registration's buffers).
+#[derive(Debug, Clone, Copy)]
+struct Last {
+    /// The current contour's Hartley frame.
+    tc: Matrix3<f64>,
+    /// The chosen homography (`‖H‖_F = 1`, normalized image coordinates).
+    homography: Matrix3<f64>,
 }
 
 impl ContourRegistration {
@@ -417,6 +435,7 @@ impl ContourRegistration {
             segs: Vec::with_capacity(n),
             nearest: vec![0; n],
             best_nearest: vec![0; n],
+            last: None,
         })
     }
 
@@ -452,6 +471,7 @@ impl ContourRegistration {
         current: &[Point2],
         prior: Option<&Matrix3<f64>>,
     ) -> Result<Registration, RegistrationError> {
+        self.last = None;
         if current.len() > MAX_POINTS {
             return Err(ContourError::CountTooLarge {
                 max: MAX_POINTS,
@@ -653,6 +673,7 @@ impl ContourRegistration {
             offset -= ncf;
         }
         let shift = (offset.round() as usize) % nc;
+        self.last = Some(Last { tc, homography });
         Ok(Registration {
             homography,
             shift,
@@ -879,6 +900,181 @@ impl ContourRegistration {
     }
 }
 
+impl ContourRegistration {
+    /// The homography of the last registration (`None` before the first one and
+    /// after a call that failed).
+    pub fn last_homography(&self) -> Option<&Matrix3<f64>> {
+        self.last.as_ref().map(|l| &l.homography)
+    }
+
+    /// The pose of the last registered contour's camera in the desired frame,
+    /// with the target plane `nᵀP_d = d` known in the desired frame (unit `normal`,
+    /// `distance > 0` metres).
+    ///
+    /// The registration's homography is decomposed ([`decompose_homography`]) and
+    /// the pose refined by Levenberg–Marquardt on the registration's own
+    /// point-to-curve residual over the 6 pose parameters,
+    /// `H(cRd, ctd) ∝ cRd + ctd·nᵀ/d`, with updates `cRd ← exp([δω]×)·cRd`,
+    /// `ctd ← ctd + δt`. A free homography spends 2 of its 8 parameters on the
+    /// plane's orientation; with the plane known they only absorb the contours'
+    /// sub-pixel error, which decomposition then turns into pose error (about
+    /// 100 mm per pixel for a 16 cm target at 1 m). The constrained fit is the
+    /// least-squares pose of the same residual (`docs/conventions.md` gives the
+    /// measured accuracy). Projected points keep their exact pose.
+    pub fn refine_pose(
+        &mut self,
+        normal: &Vector3<f64>,
+        distance: f64,
+    ) -> Result<PoseFit, RegistrationError> {
+        let n = check_plane(normal, distance, "desired_plane", "desired_plane")?;
+        let last = self.last.ok_or(RegistrationError::NotRegistered)?;
+        let (r0, t0) = decompose_homography(&last.homography, &n, distance)?;
+        let td_inv = self.td.try_inverse().ok_or_else(|| {
+            RegistrationError::Geometry(GeometryError::Homography(
+                "degenerate normalization of desired".into(),
+            ))
+        })?;
+        let nd = n.transpose() / distance;
+        // the Hartley-frame parameters (h₈ = 1) of a pose, and the unscaled matrix
+        let params = |r: &Matrix3<f64>, t: &Vector3<f64>| -> Option<([f64; 8], Matrix3<f64>)> {
+            let m = last.tc * (r + t * nd) * td_inv;
+            let w = m[(2, 2)];
+            if !(w.abs() > 1e-9 * m.norm()) {
+                return None;
+            }
+            let h = [
+                m[(0, 0)] / w,
+                m[(0, 1)] / w,
+                m[(0, 2)] / w,
+                m[(1, 0)] / w,
+                m[(1, 1)] / w,
+                m[(1, 2)] / w,
+                m[(2, 0)] / w,
+                m[(2, 1)] / w,
+            ];
+            Some((h, m))
+        };
+        let (mut r, mut t) = (r0, t0);
+        let mut mu: f64 = 1e-4;
+        let mut accepted: Option<PoseState> = None;
+        let mut iterations = 0;
+        let mut last_accepted = false;
+        for it in 0..=self.options.max_iterations {
+            let now = params(&r, &t)
+                .and_then(|(h, m)| self.pass(&h, TRACK_WINDOW, true).map(|p| (p, h, m)));
+            let cost = now.as_ref().map_or(f64::INFINITY, |(p, _, _)| p.cost);
+            let previous = accepted.as_ref().map(|a| a.pass.cost);
+            last_accepted = match previous {
+                None => cost.is_finite(),
+                Some(c0) => cost < c0,
+            };
+            if let (true, Some((pass, h, m))) = (last_accepted, now) {
+                let done = previous.is_some_and(|c0| c0 - cost <= self.options.tolerance * c0)
+                    || cost <= 1e-30;
+                accepted = Some(PoseState { pass, r, t, h, m });
+                iterations = it;
+                mu = (mu * 0.3).max(1e-12);
+                if done {
+                    break;
+                }
+            } else {
+                mu *= 10.0;
+                if mu > 1e8 {
+                    break;
+                }
+            }
+            if it == self.options.max_iterations {
+                break;
+            }
+            let Some(PoseState {
+                pass: p0,
+                r: ra,
+                t: ta,
+                h: h0,
+                m: m0,
+            }) = accepted.as_ref()
+            else {
+                break;
+            };
+            // G = ∂h/∂(δω, δt) at the accepted pose: ∂H/∂δω_k = [e_k]×·cRd,
+            // ∂H/∂δt_k = e_k·nᵀ/d, ∂M = T_c·∂H·T_d⁻¹, ∂h_i = (∂M_i − h_i·∂M₃₃)/M₃₃
+            let mut g = SMatrix::<f64, 8, 6>::zeros();
+            for k in 0..6 {
+                let mut e = Vector3::zeros();
+                e[k % 3] = 1.0;
+                let dh = if k < 3 { e.cross_matrix() * ra } else { e * nd };
+                let dm = last.tc * dh * td_inv;
+                let w = m0[(2, 2)];
+                let entries = [
+                    dm[(0, 0)],
+                    dm[(0, 1)],
+                    dm[(0, 2)],
+                    dm[(1, 0)],
+                    dm[(1, 1)],
+                    dm[(1, 2)],
+                    dm[(2, 0)],
+                    dm[(2, 1)],
+                ];
+                for i in 0..8 {
+                    g[(i, k)] = (entries[i] - h0[i] * dm[(2, 2)]) / w;
+                }
+            }
+            let a6 = g.transpose() * p0.a * g;
+            let g6 = g.transpose() * p0.g;
+            let mut damped = a6;
+            for i in 0..6 {
+                damped[(i, i)] += mu * a6[(i, i)] + 1e-15;
+            }
+            let Some(chol) = damped.cholesky() else {
+                break;
+            };
+            let step = chol.solve(&(-g6));
+            if last_accepted && (g * step).amax() < STEP_TOLERANCE {
+                break;
+            }
+            let dw = Vector3::new(step[0], step[1], step[2]);
+            r = so3_exp(&dw) * ra;
+            t = ta + Vector3::new(step[3], step[4], step[5]);
+        }
+        let Some(PoseState { pass, r, t, h, .. }) = accepted else {
+            return Err(RegistrationError::NoHomography);
+        };
+        if !last_accepted {
+            // the nearest segments of the accepted pose
+            self.pass(&h, TRACK_WINDOW, false)
+                .ok_or(RegistrationError::NoHomography)?;
+        }
+        Ok(PoseFit {
+            pose: inverse_rigid(&compose(&r, &t)),
+            rms: pass.cost.sqrt() / last.tc[(0, 0)],
+            iterations,
+        })
+    }
+}
+
+/// An accepted pose of [`ContourRegistration::refine_pose`]: its pass, the pose
+/// `(cRd, ctd)`, its Hartley-frame parameters `h` (`h₈ = 1`) and the unscaled matrix.
+#[derive(Debug, Clone, Copy)]
+struct PoseState {
+    pass: Pass,
+    r: Matrix3<f64>,
+    t: Vector3<f64>,
+    h: [f64; 8],
+    m: Matrix3<f64>,
+}
+
+/// The pose fitted by [`ContourRegistration::refine_pose`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseFit {
+    /// `cdMc`: the current camera's pose in the desired camera frame (4×4, metres).
+    pub pose: Matrix4<f64>,
+    /// RMS distance of the desired points mapped by the pose's homography to the
+    /// current contour (normalized image units; at least the registration's `rms`).
+    pub rms: f64,
+    /// Levenberg–Marquardt iterations.
+    pub iterations: usize,
+}
+
 type M8 = SMatrix<f64, 8, 8>;
 type V8 = SVector<f64, 8>;
 
@@ -934,7 +1130,7 @@ pub fn contour_pose(
 ) -> Result<(Matrix4<f64>, Registration), RegistrationError> {
     check_plane(normal, distance, "desired_plane", "desired_plane")?;
     let reg = registration.register(current)?;
-    Ok((homography_pose(&reg.homography, normal, distance)?, reg))
+    Ok((registration.refine_pose(normal, distance)?.pose, reg))
 }
 
 impl RegistrationError {
@@ -945,7 +1141,7 @@ impl RegistrationError {
             Self::Shift(e) => e.parameter(),
             Self::Geometry(e) => e.parameter(),
             Self::BadOption { name, .. } => Some(name),
-            Self::NoHomography => None,
+            Self::NoHomography | Self::NotRegistered => None,
         }
     }
 }
@@ -1042,5 +1238,75 @@ mod tests {
                 ..
             }))
         ));
+    }
+
+    /// Deterministic noise of `amp` (normalized units) on every coordinate.
+    fn jitter(points: &mut [Point2], amp: f64, seed: u64) {
+        let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for p in points.iter_mut() {
+            p[0] += 2.0 * amp * next();
+            p[1] += 2.0 * amp * next();
+        }
+    }
+
+    #[test]
+    fn the_plane_constrained_pose_beats_the_decomposition_on_noisy_contours(
+    ) -> Result<(), RegistrationError> {
+        // 10 views of a 16 cm blob at about 1 m, both contours with 0.01 px of
+        // noise at f = 800 px and sampled from different phases (no correspondence)
+        let d_pose = [0.01, -0.01, 1.0, 8.0, -12.0, 0.0];
+        let d_m_o = pose_to_matrix(&d_pose)?;
+        let (n, dist) = target_plane(&d_m_o)?;
+        let amp = 0.01 / 800.0;
+        let mut desired = view(d_pose, &blob(256, 0.0));
+        jitter(&mut desired, amp, 1);
+        let mut reg = ContourRegistration::new(&desired, RegistrationOptions::default())?;
+        assert_eq!(
+            reg.refine_pose(&n, dist),
+            Err(RegistrationError::NotRegistered)
+        );
+        let (mut decomposed, mut refined) = (0.0, 0.0);
+        for k in 0..10 {
+            let kf = k as f64;
+            let c_pose = [
+                0.02 * (kf - 5.0) / 5.0,
+                0.01 * (kf % 3.0 - 1.0),
+                1.0 + 0.03 * kf,
+                4.0 * kf - 15.0,
+                25.0 - 5.0 * kf,
+                36.0 * kf - 170.0,
+            ];
+            let mut current = view(c_pose, &blob(200, 0.37 * kf));
+            jitter(&mut current, amp, 10 + k);
+            let r = reg.register(&current)?;
+            let fit = reg.refine_pose(&n, dist)?;
+            // the constrained fit of the same residual cannot beat the free one
+            assert!(fit.rms >= r.rms * (1.0 - 1e-9), "{} < {}", fit.rms, r.rms);
+            let truth = d_m_o * inverse_rigid(&pose_to_matrix(&c_pose)?);
+            let error = |m: &Matrix4<f64>| {
+                (m.fixed_view::<3, 1>(0, 3) - truth.fixed_view::<3, 1>(0, 3)).norm()
+            };
+            decomposed += error(&crate::geometry::homography_pose(&r.homography, &n, dist)?);
+            refined += error(&fit.pose);
+        }
+        assert!(
+            refined < 0.5 * decomposed,
+            "refined {refined} vs decomposed {decomposed}"
+        );
+        // a failed registration forgets the last one
+        let flat = vec![[0.02, 0.02]; 32];
+        assert!(reg.register(&flat).is_err());
+        assert_eq!(reg.last_homography(), None);
+        assert_eq!(
+            reg.refine_pose(&n, dist),
+            Err(RegistrationError::NotRegistered)
+        );
+        Ok(())
     }
 }

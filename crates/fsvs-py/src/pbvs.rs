@@ -99,7 +99,8 @@ law_pymethods! {
     }
 
     /// Velocity screw ``(6,)`` with the pose from the current contour ``(M, 2)`` alone:
-    /// registered onto ``desired`` (no correspondence) and decomposed with ``plane``.
+    /// registered onto ``desired`` (no correspondence) and fitted with ``plane`` as
+    /// :func:`contour_pose` does.
     fn velocity_from_contour<'py>(
         &self,
         py: Python<'py>,

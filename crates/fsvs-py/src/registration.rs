@@ -311,10 +311,13 @@ pub fn register_contours(
 }
 
 /// The pose ``cdMc`` ``(4, 4)`` of the current camera in the desired camera frame from
-/// two contours, without correspondences: :func:`register_contours` and
-/// :func:`decompose_homography` with the target plane ``desired_plane = (nx, ny, nz, d)``
-/// known in the desired camera frame (``n . P = d``, unit normal, ``d > 0`` metres; see
-/// :func:`target_plane`). The options are those of :func:`register_contours`.
+/// two contours, without correspondences: :func:`register_contours`, the homography
+/// decomposed (:func:`decompose_homography`) with the target plane
+/// ``desired_plane = (nx, ny, nz, d)`` known in the desired camera frame (``n . P = d``,
+/// unit normal, ``d > 0`` metres; see :func:`target_plane`), then the 6 pose parameters
+/// fitted to the registration's point-to-curve residual with that plane (more accurate
+/// than the decomposition from extracted contours; ``docs/conventions.md``). The
+/// options are those of :func:`register_contours`.
 #[pyfunction]
 #[pyo3(signature = (current, desired, desired_plane, *, candidates = None, max_iterations = None, tolerance = 1e-6, tie_tolerance = None))]
 #[allow(clippy::too_many_arguments)]

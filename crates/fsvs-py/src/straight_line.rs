@@ -12,8 +12,9 @@ use crate::servo::law_pymethods;
 ///
 /// Each call estimates ``R = dRc`` from the contours, commands ``w = -rotation_gain *
 /// theta_u(R)`` and the translation from IBVS on the de-rotated contour (``"fourier"``,
-/// the paper's Fourier-Taylor estimate on the active rotation axes) or from the plane
-/// homography decomposed with the desired plane (``"homography"``), both expressed in
+/// the paper's Fourier-Taylor estimate on the active rotation axes) or from the pose of
+/// the plane homography with the desired plane (``"homography"``; with the registration
+/// fitted as :func:`contour_pose` does), both expressed in
 /// the camera frame so that the camera centre moves on the straight line.
 /// ``estimator="auto"``: homography when rx, ry and rz are all actuated, else fourier
 /// (the paper's 5-DOF case ``dof=["tx","ty","tz","rx","rz"]``).

@@ -339,7 +339,10 @@ impl PathFollowingServo {
         self.compute_weight_matrix(current)?;
         self.pose = match d_m_c {
             Some(m) => *m,
-            None => self.aligner.pose(&self.plane.0, self.plane.1)?,
+            None => self
+                .aligner
+                .pose(&self.plane.0, self.plane.1)
+                .map_err(LawError::from)?,
         };
         let pose = self.pose;
         let d_m_c = &pose;

@@ -11,10 +11,13 @@
 //!     columns `L_t` of `L(s*, Z*)` runs on it, expressed in the real camera
 //!     frame: `v = argmin ‖L_t·R̂·v + λ_t·(x_v − s*)‖` over the active
 //!     translations (`v = −λ_t·R̂ᵀ·L_t⁺·e_v` with all three);
-//!   - `homography` estimator: the homography between the aligned contours is
-//!     decomposed with the desired plane (fitted to the desired points and
-//!     depths) into `cRd`, `ctd`; the camera centre `c_d = −R̂·ctd` (desired
-//!     frame) is driven along the straight line: `v = −λ_t·R̂ᵀ·c_d`.
+//!   - `homography` estimator: the pose `cRd`, `ctd` from the alignment with the
+//!     desired plane (fitted to the desired points and depths): with the
+//!     registration, its pose fitted with the plane known
+//!     ([`Aligner::pose`]); with a given or shifted correspondence, the DLT
+//!     homography of the aligned contours decomposed. The camera centre
+//!     `c_d = −R̂·ctd` (desired frame) is driven along the straight line:
+//!     `v = −λ_t·R̂ᵀ·c_d`.
 //!
 //! For a fronto-parallel desired view the de-rotated error is exactly
 //! `L_t·t·Z*/(Z* − t_z)`, so the camera centre moves on the straight segment.
@@ -27,7 +30,7 @@ use super::servo::servo_law;
 use super::{check_gain, check_twist, masked_lstsq, LawError, Servo, ServoOptions};
 use crate::contour::validate;
 use crate::correspondence::{fit_plane, Aligner, Correspondence};
-use crate::geometry::{decompose_homography, so3_log, warp_rotation_into};
+use crate::geometry::{so3_log, warp_rotation_into};
 use crate::interaction::{point_rows, Depths, DofMask};
 use crate::rotation::{Axes, RotationEstimator, RotationModel, RotationOptions};
 use crate::{Point2, Twist};
@@ -37,7 +40,8 @@ use crate::{Point2, Twist};
 pub enum RotationSource {
     /// Fourier–Taylor least squares on the active rotation axes (the paper's method).
     Fourier,
-    /// Plane homography decomposed with the known desired plane (global, 6-DOF).
+    /// The pose from the plane homography with the known desired plane (global,
+    /// 6-DOF; see [`Aligner::pose`]).
     Homography,
 }
 
@@ -324,11 +328,11 @@ impl StraightLineServo {
                 }
             }
             RotationSource::Homography => {
-                let h = self.aligner.homography()?;
-                let (c_r_d, c_t_d) = decompose_homography(&h, &self.normal, self.distance)?;
-                self.rotation = c_r_d.transpose();
+                // cdMc: with the registration, fitted with the desired plane known
+                let d_m_c = self.aligner.pose(&self.normal, self.distance)?;
+                self.rotation = d_m_c.fixed_view::<3, 3>(0, 0).into_owned();
                 // camera centre in the desired frame, then the velocity in the camera frame
-                let centre = -(self.rotation * c_t_d);
+                let centre: Vector3<f64> = d_m_c.fixed_view::<3, 1>(0, 3).into_owned();
                 let vc = -(self.rotation.transpose() * centre) * lambda;
                 for i in 0..3 {
                     v[i] = if dof.is_active(i) { vc[i] } else { 0.0 };
