@@ -920,7 +920,10 @@ impl ContourRegistration {
     /// sub-pixel error, which decomposition then turns into pose error (about
     /// 100 mm per pixel for a 16 cm target at 1 m). The constrained fit is the
     /// least-squares pose of the same residual (`docs/conventions.md` gives the
-    /// measured accuracy). Projected points keep their exact pose.
+    /// measured accuracy). Projected points keep their exact pose. It stops when a
+    /// step changes the mean squared residual by less than `tolerance` (relative,
+    /// either way), moves the homography by less than 1e-8 of the contour's size, or
+    /// after `max_iterations` (the registration's options).
     pub fn refine_pose(
         &mut self,
         normal: &Vector3<f64>,
@@ -978,6 +981,11 @@ impl ContourRegistration {
                     break;
                 }
             } else {
+                // a step that changes the residual by less than the tolerance either
+                // way: at the optimum (rounding decides the sign of the change)
+                if previous.is_some_and(|c0| cost - c0 <= self.options.tolerance * c0) {
+                    break;
+                }
                 mu *= 10.0;
                 if mu > 1e8 {
                     break;
