@@ -29,6 +29,9 @@ pub const DEGENERATE_AREA: f64 = 1e-10;
 /// Errors of contour validation and processing.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ContourError {
+    /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
+    #[error(transparent)]
+    Memory(#[from] crate::memory::AllocError),
     /// Fewer points than the minimum ([`MIN_POINTS`] for a contour).
     #[error("{name}: a contour needs at least {min} points, got {got}")]
     TooFewPoints {
@@ -314,7 +317,7 @@ fn pow2_near_inverse(x: f64) -> f64 {
 /// negative area is reversed keeping its first point: `[p0, p_{N-1}, …, p1]`.
 pub fn orient(points: &[Point2]) -> Result<Vec<Point2>, ContourError> {
     let area = validate(points, "points")?;
-    let mut out = points.to_vec();
+    let mut out = crate::memory::try_collect(points.len(), points.iter().copied(), "points")?;
     if area < 0.0 {
         reverse_keep_first(&mut out);
     }
@@ -341,7 +344,7 @@ pub fn resample(points: &[Point2], n: usize) -> Result<Vec<Point2>, ContourError
             got: n,
         });
     }
-    let mut out = vec![[0.0; 2]; n];
+    let mut out = crate::memory::try_vec(n, [0.0; 2], "n")?;
     resample_into(points, &mut out)?;
     Ok(out)
 }
@@ -413,6 +416,7 @@ impl ContourError {
     /// The argument the error is about (`desired`, `current`, `n`, ...).
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
+            Self::Memory(e) => e.parameter(),
             Self::TooFewPoints { name, .. }
             | Self::NonFinite { name, .. }
             | Self::Degenerate { name, .. }

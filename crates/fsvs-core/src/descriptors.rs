@@ -13,7 +13,13 @@ use num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
 
 use crate::contour::{check_points, ContourError, MIN_POINTS};
+use crate::memory::{reserve_points, try_collect, try_vec};
 use crate::Point2;
+
+/// The peak working set of a one-off transform per point (bytes: the plan, its
+/// scratch and the buffers; measured at 32–100 by `tests/memory_budget.rs`, the
+/// upper end for a prime N with rustfft's Bluestein plan).
+pub(crate) const FFT_BYTES_PER_POINT: usize = 160;
 
 thread_local! {
     static PLANNER: RefCell<FftPlanner<f64>> = RefCell::new(FftPlanner::new());
@@ -109,8 +115,9 @@ pub fn to_complex(points: &[Point2], buf: &mut [Complex64]) {
 /// Errors on fewer than 8 points or non-finite coordinates.
 pub fn fourier_descriptors(points: &[Point2]) -> Result<Vec<Complex64>, ContourError> {
     check_points(points, "points")?;
+    reserve_points("points", points.len(), FFT_BYTES_PER_POINT)?;
     let mut fft = FftPair::new(points.len());
-    let mut buf = vec![Complex64::new(0.0, 0.0); points.len()];
+    let mut buf = try_vec(points.len(), Complex64::new(0.0, 0.0), "points")?;
     to_complex(points, &mut buf);
     fft.forward(&mut buf);
     Ok(buf)
@@ -137,11 +144,16 @@ pub fn inverse_fourier_descriptors(desc: &[Complex64]) -> Result<Vec<Point2>, Co
         });
     }
     let n = desc.len();
+    reserve_points("descriptors", n, FFT_BYTES_PER_POINT)?;
     let mut fft = FftPair::new(n);
-    let mut buf = desc.to_vec();
+    let mut buf = try_collect(n, desc.iter().copied(), "descriptors")?;
     fft.inverse(&mut buf);
     let s = 1.0 / n as f64;
-    Ok(buf.iter().map(|z| [z.re * s, z.im * s]).collect())
+    Ok(try_collect(
+        n,
+        buf.iter().map(|z| [z.re * s, z.im * s]),
+        "descriptors",
+    )?)
 }
 
 /// The contour moved along itself by `delta` samples with exact band-limited
@@ -158,14 +170,19 @@ pub fn fractional_shift(points: &[Point2], delta: f64) -> Result<Vec<Point2>, Co
         });
     }
     let n = points.len();
+    reserve_points("points", n, FFT_BYTES_PER_POINT)?;
     let mut fft = FftPair::new(n);
-    let mut buf = vec![Complex64::new(0.0, 0.0); n];
+    let mut buf = try_vec(n, Complex64::new(0.0, 0.0), "points")?;
     to_complex(points, &mut buf);
     fft.forward(&mut buf);
     apply_shift_ramp(&mut buf, delta);
     fft.inverse(&mut buf);
     let s = 1.0 / n as f64;
-    Ok(buf.iter().map(|z| [z.re * s, z.im * s]).collect())
+    Ok(try_collect(
+        n,
+        buf.iter().map(|z| [z.re * s, z.im * s]),
+        "points",
+    )?)
 }
 
 /// Multiplies a spectrum by the phase ramp `e^{2πi·k_s·δ/N}` of a shift by `δ` samples.

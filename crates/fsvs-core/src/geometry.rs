@@ -21,6 +21,9 @@ pub const ROTATION_TOLERANCE: f64 = 1e-6;
 /// Errors of the geometry functions.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum GeometryError {
+    /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
+    #[error(transparent)]
+    Memory(#[from] crate::memory::AllocError),
     /// A value is NaN or infinite.
     #[error("{name} contains a non-finite value; every entry must be a finite number")]
     NonFinite {
@@ -295,8 +298,8 @@ pub fn project_points(
         return Err(GeometryError::NonFinite { name: "points" });
     }
     let (r, t) = split(c_m_o);
-    let mut xy = Vec::with_capacity(points.len());
-    let mut z = Vec::with_capacity(points.len());
+    let mut xy = crate::memory::try_with_capacity(points.len(), "points")?;
+    let mut z = crate::memory::try_with_capacity(points.len(), "points")?;
     for (index, p) in points.iter().enumerate() {
         let pc = r * Vector3::new(p[0], p[1], p[2]) + t;
         if pc.z.abs() < 1e-12 {
@@ -322,7 +325,7 @@ pub fn warp_rotation(points: &[Point2], r: &Matrix3<f64>) -> Result<Vec<Point2>,
         return Err(GeometryError::NonFinite { name: "points" });
     }
     check_rotation(r, "rotation")?;
-    let mut out = vec![[0.0; 2]; points.len()];
+    let mut out = crate::memory::try_vec(points.len(), [0.0; 2], "points")?;
     warp_rotation_into(points, r, &mut out)?;
     Ok(out)
 }
@@ -609,6 +612,7 @@ impl GeometryError {
     /// homography that cannot be formed).
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
+            Self::Memory(e) => e.parameter(),
             Self::NonFinite { name }
             | Self::NotRotation { name, .. }
             | Self::NotHomogeneous { name }

@@ -22,6 +22,9 @@ use crate::Point2;
 /// Errors of interaction matrices, depths and DOF masks.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum InteractionError {
+    /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
+    #[error(transparent)]
+    Memory(#[from] crate::memory::AllocError),
     /// An invalid point set.
     #[error(transparent)]
     Contour(#[from] ContourError),
@@ -237,6 +240,7 @@ pub fn interaction_matrix(
         }));
     }
     depths.check(points.len())?;
+    crate::memory::reserve("points", crate::memory::bytes_of::<[f64; 12]>(points.len()))?;
     let mut out = DMatrix::zeros(2 * points.len(), 6);
     fill_interaction(points, depths, &mut out);
     // finite points can still overflow an entry: 1 + y² for |y| > 1.3e154, x/Z, ...
@@ -258,6 +262,15 @@ pub fn check_rcond(rcond: f64) -> Result<(), InteractionError> {
 /// Moore–Penrose pseudo-inverse by SVD with singular values below `rcond·σ_max` zeroed.
 pub fn pseudo_inverse(m: &DMatrix<f64>, rcond: f64) -> Result<DMatrix<f64>, InteractionError> {
     check_rcond(rcond)?;
+    // the SVD's copies, U and Vᵀ, and the result: at most 5 matrices of the input's
+    // size (measured at 2 for a tall and 4 for a wide matrix by `tests/memory_budget.rs`)
+    // plus the min(R, C)² factors
+    let k = m.nrows().min(m.ncols());
+    let entries = m
+        .len()
+        .saturating_mul(5)
+        .saturating_add(k.saturating_mul(k).saturating_mul(2));
+    crate::memory::reserve("matrix", crate::memory::bytes_of::<f64>(entries))?;
     crate::linalg::pinv(m, rcond).ok_or(InteractionError::NotFinite)
 }
 
@@ -265,6 +278,7 @@ impl InteractionError {
     /// The argument the error is about (`depth`, `dof`, `rcond`, a contour's name, ...).
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
+            Self::Memory(e) => e.parameter(),
             Self::Contour(e) => e.parameter(),
             Self::BadDepth { .. } | Self::DepthLength { .. } => Some("depth"),
             Self::UnknownDof(_) | Self::DuplicateDof(_) | Self::EmptyDof => Some("dof"),

@@ -45,6 +45,9 @@ use crate::Point2;
 /// Errors of the moment computations.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum MomentError {
+    /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
+    #[error(transparent)]
+    Memory(#[from] crate::memory::AllocError),
     /// Fewer than three vertices.
     #[error("{name} needs at least 3 points, got {got}")]
     TooFewPoints {
@@ -844,6 +847,7 @@ impl MomentError {
     /// The argument the error is about (`desired`, `plane`, `order`, `invariants`, ...).
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
+            Self::Memory(e) => e.parameter(),
             Self::TooFewPoints { name, .. }
             | Self::Degenerate { name, .. }
             | Self::BadParameter { name, .. } => Some(name),

@@ -41,6 +41,12 @@
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector3};
 use thiserror::Error;
 
+use crate::memory::{reserve_points, AllocError};
+
+/// The peak working set of [`ContourRegistration::new`] per desired point (bytes;
+/// measured at 400–452 by `tests/memory_budget.rs`, prime N with rustfft's Bluestein plans).
+const PEAK_BYTES_PER_POINT: usize = 600;
+
 use crate::contour::{
     resample_segments_into, reverse_keep_first, validate, ContourError, MAX_POINTS,
 };
@@ -73,6 +79,9 @@ pub const PRIOR_FLOOR: f64 = 1e-14;
 /// Errors of the registration and of the contour pose.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum RegistrationError {
+    /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
+    #[error(transparent)]
+    Memory(#[from] crate::memory::AllocError),
     /// A contour is invalid (too few points, non-finite, constant or collinear).
     #[error(transparent)]
     Contour(#[from] ContourError),
@@ -397,6 +406,7 @@ impl ContourRegistration {
         options.check()?;
         let area = validate(desired, "desired")?;
         let n = desired.len();
+        reserve_points("desired", n, PEAK_BYTES_PER_POINT)?;
         let td = normalization(desired);
         let dn: Vec<Point2> = desired.iter().map(|&p| apply(&td, p)).collect();
         let dmono = dn
@@ -462,6 +472,17 @@ impl ContourRegistration {
         let area = validate(current, "current")?;
         let n = self.n;
         let nc = current.len();
+        // `cur` and `segs` follow the current contour's length (any M ≥ 8)
+        let grow = nc.saturating_sub(self.cur.capacity());
+        self.cur.try_reserve_exact(grow).map_err(|_| AllocError {
+            name: "current",
+            bytes: crate::memory::bytes_of::<Point2>(nc),
+        })?;
+        let grow = nc.saturating_sub(self.segs.capacity());
+        self.segs.try_reserve_exact(grow).map_err(|_| AllocError {
+            name: "current",
+            bytes: crate::memory::bytes_of::<Segment>(nc),
+        })?;
         self.cur.clear();
         self.cur.extend_from_slice(current);
         let reversed = area.signum() != self.desired_orientation;
@@ -941,6 +962,7 @@ impl RegistrationError {
     /// The argument or option the error is about (`None` when no homography was found).
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
+            Self::Memory(e) => e.parameter(),
             Self::Contour(e) => e.parameter(),
             Self::Shift(e) => e.parameter(),
             Self::Geometry(e) => e.parameter(),

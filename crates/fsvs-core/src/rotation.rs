@@ -53,6 +53,9 @@ pub const MAX_ITERATIONS: usize = 10_000;
 /// Errors of the rotation estimation.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum RotationError {
+    /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
+    #[error(transparent)]
+    Memory(#[from] crate::memory::AllocError),
     /// An invalid contour.
     #[error(transparent)]
     Contour(#[from] ContourError),
@@ -231,6 +234,8 @@ impl RotationEstimator {
     pub fn new(desired: &[Point2]) -> Result<Self, RotationError> {
         crate::contour::validate(desired, "desired")?;
         let n = desired.len();
+        // measured at 144–196 bytes per point by `tests/memory_budget.rs`
+        crate::memory::reserve_points("desired", n, 256)?;
         let mut fft = FftPair::new(n);
         let mut desired_spec = vec![Complex64::new(0.0, 0.0); n];
         to_complex(desired, &mut desired_spec);
@@ -584,30 +589,29 @@ pub fn taylor_warp(
     }
     let w = crate::geometry::skew(theta_u);
     let w2 = w * w * 0.5;
-    Ok(points
-        .iter()
-        .map(|p| {
-            let x0 = Vector3::new(p[0], p[1], 1.0);
-            let a1 = w * x0;
-            let a2 = w2 * x0;
-            let (c1, c2) = (a1.z, a2.z);
-            let f = |n0: f64, n1: f64, n2: f64| {
-                let first = n0 + (n1 - n0 * c1);
-                if order == 1 {
-                    first
-                } else {
-                    first + (n2 - n1 * c1 + n0 * (c1 * c1 - c2))
-                }
-            };
-            [f(x0.x, a1.x, a2.x), f(x0.y, a1.y, a2.y)]
-        })
-        .collect())
+    let warped = points.iter().map(|p| {
+        let x0 = Vector3::new(p[0], p[1], 1.0);
+        let a1 = w * x0;
+        let a2 = w2 * x0;
+        let (c1, c2) = (a1.z, a2.z);
+        let f = |n0: f64, n1: f64, n2: f64| {
+            let first = n0 + (n1 - n0 * c1);
+            if order == 1 {
+                first
+            } else {
+                first + (n2 - n1 * c1 + n0 * (c1 * c1 - c2))
+            }
+        };
+        [f(x0.x, a1.x, a2.x), f(x0.y, a1.y, a2.y)]
+    });
+    Ok(crate::memory::try_collect(points.len(), warped, "points")?)
 }
 
 impl RotationError {
     /// The argument the error is about (`axes`, `model`, `frequencies`, ...).
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
+            Self::Memory(e) => e.parameter(),
             Self::Contour(e) => e.parameter(),
             Self::Geometry(e) => e.parameter(),
             Self::UnknownAxes(_) => Some("axes"),

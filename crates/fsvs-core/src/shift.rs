@@ -74,6 +74,9 @@ const DESCENT_GATE: f64 = 4.0;
 /// Errors of the shift search.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ShiftError {
+    /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
+    #[error(transparent)]
+    Memory(#[from] crate::memory::AllocError),
     /// A contour is invalid.
     #[error(transparent)]
     Contour(#[from] ContourError),
@@ -190,6 +193,8 @@ impl ShiftEstimator {
     pub fn new(desired: &[Point2], method: ShiftMethod) -> Result<Self, ShiftError> {
         validate(desired, "desired")?;
         let n = desired.len();
+        // measured at 240–292 bytes per point by `tests/memory_budget.rs`
+        crate::memory::reserve_points("desired", n, 384)?;
         let mut fft = FftPair::new(n);
         let m = crate::contour::mean(desired);
         // Centred and scaled to unit energy (every score is scale-invariant): the
@@ -1022,6 +1027,7 @@ impl ShiftError {
     /// The argument the error is about (`current`, `method`, `tie_tolerance`, ...).
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
+            Self::Memory(e) => e.parameter(),
             Self::Contour(e) => e.parameter(),
             Self::UnknownMethod(_) => Some("method"),
             Self::LengthMismatch { .. } => Some("current"),

@@ -7,7 +7,9 @@
 use fsvs_core::interaction::{Depths, DofMask};
 use fsvs_core::Point2;
 use nalgebra::{Matrix3, Matrix4};
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods};
+use numpy::{
+    AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyFloat};
 
@@ -31,7 +33,7 @@ fn law_err(msg: String) -> PyErr {
 /// A float64 array view of `obj` with its shape and data (row-major copy).
 fn as_f64(
     obj: &Bound<'_, PyAny>,
-    name: &str,
+    name: &'static str,
     expected: &str,
     err: Maker,
 ) -> PyResult<(Vec<usize>, Vec<f64>)> {
@@ -45,12 +47,19 @@ fn as_f64(
     let shape = arr.shape().to_vec();
     // A C-contiguous array (the usual case) is one memcpy; others are walked in
     // logical (row-major) order (`as_slice` also accepts Fortran order, hence the
-    // explicit C-order test).
-    let data: Vec<f64> = match arr.as_slice() {
-        Ok(s) if arr.is_c_contiguous() => s.to_vec(),
-        _ => arr.as_array().iter().copied().collect(),
-    };
+    // explicit C-order test). The copy is allocated fallibly: MemoryError naming `name`.
+    let mut data = buffer::<f64>(arr.len(), name)?;
+    match arr.as_slice() {
+        Ok(s) if arr.is_c_contiguous() => data.extend_from_slice(s),
+        _ => data.extend(arr.as_array().iter().copied()),
+    }
     Ok((shape, data))
+}
+
+/// An empty vector with room for `n` elements, or Python's `MemoryError` naming
+/// `name` (the argument whose size it is) when the allocator refuses.
+pub fn buffer<T>(n: usize, name: &'static str) -> PyResult<Vec<T>> {
+    fsvs_core::memory::try_with_capacity(n, name).py_err()
 }
 
 fn fmt_shape(shape: &[usize]) -> String {
@@ -63,7 +72,7 @@ fn fmt_shape(shape: &[usize]) -> String {
 }
 
 /// Points `(N, 2)` or `(N, 1, 2)` → `Vec<[x, y]>` (values unchecked: the core validates).
-pub fn points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Point2>> {
+pub fn points(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<Vec<Point2>> {
     crate::errors::tag(
         name,
         (|| -> PyResult<Vec<Point2>> {
@@ -81,29 +90,44 @@ pub fn points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Point2>> {
                     fmt_shape(shape)
                 )));
             }
-            // Called on every control step: copy straight into the points (one allocation,
-            // no intermediate buffer) when the array is C-contiguous, as numpy arrays
-            // usually are (`as_slice` also accepts Fortran order, hence the explicit test).
-            Ok(match arr.as_slice() {
-                Ok(s) if arr.is_c_contiguous() => s.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
-                _ => {
-                    let data: Vec<f64> = arr.as_array().iter().copied().collect();
-                    data.chunks_exact(2).map(|c| [c[0], c[1]]).collect()
+            // Called on every control step: copy straight into the points (one fallible
+            // allocation, no intermediate buffer); a C-contiguous array (as numpy arrays
+            // usually are) is read as a slice (`as_slice` also accepts Fortran order,
+            // hence the explicit test), others in logical (row-major) order.
+            let mut out = buffer::<Point2>(shape[0], name)?;
+            match arr.as_slice() {
+                Ok(s) if arr.is_c_contiguous() => {
+                    out.extend(s.chunks_exact(2).map(|c| [c[0], c[1]]))
                 }
-            })
+                _ => {
+                    let mut values = arr.as_array().into_iter().copied();
+                    while let (Some(x), Some(y)) = (values.next(), values.next()) {
+                        out.push([x, y]);
+                    }
+                }
+            }
+            Ok(out)
         })(),
     )
 }
 
 /// 3D points `(N, 3)`, or planar `(N, 2)` (z = 0).
-pub fn points3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 3]>> {
+pub fn points3(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<Vec<[f64; 3]>> {
     crate::errors::tag(
         name,
         (|| -> PyResult<Vec<[f64; 3]>> {
             let (shape, data) = as_f64(obj, name, "(N, 3)", geometry_err)?;
             match shape.as_slice() {
-                [_, 3] => Ok(data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()),
-                [_, 2] => Ok(data.chunks_exact(2).map(|c| [c[0], c[1], 0.0]).collect()),
+                [n, 3] => {
+                    let mut out = buffer(*n, name)?;
+                    out.extend(data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+                    Ok(out)
+                }
+                [n, 2] => {
+                    let mut out = buffer(*n, name)?;
+                    out.extend(data.chunks_exact(2).map(|c| [c[0], c[1], 0.0]));
+                    Ok(out)
+                }
                 _ => Err(GeometryError::new_err(format!(
             "{name}: expected shape (N, 3) (or (N, 2) for points on the plane z = 0), got {}",
             fmt_shape(&shape)
@@ -114,7 +138,7 @@ pub fn points3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 3]>> {
 }
 
 /// A scalar or `(N,)` depth (metres; the core checks the values and the length).
-pub fn depths(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Depths> {
+pub fn depths(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<Depths> {
     crate::errors::tag(
         name,
         (|| -> PyResult<Depths> {
@@ -143,7 +167,7 @@ pub fn depths(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Depths> {
 }
 
 /// A real vector of exactly `n` values.
-pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
+pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<[f64; N]> {
     crate::errors::tag(
         name,
         (|| -> PyResult<[f64; N]> {
@@ -162,7 +186,7 @@ pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f
 }
 
 /// A real vector of any length (weights).
-pub fn weights(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+pub fn weights(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<Vec<f64>> {
     crate::errors::tag(
         name,
         (|| -> PyResult<Vec<f64>> {
@@ -179,7 +203,7 @@ pub fn weights(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
 }
 
 /// A `(3, 3)` matrix.
-pub fn matrix3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix3<f64>> {
+pub fn matrix3(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<Matrix3<f64>> {
     crate::errors::tag(
         name,
         (|| -> PyResult<Matrix3<f64>> {
@@ -196,7 +220,7 @@ pub fn matrix3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix3<f64>> {
 }
 
 /// A `(4, 4)` matrix.
-pub fn matrix4(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix4<f64>> {
+pub fn matrix4(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<Matrix4<f64>> {
     crate::errors::tag(
         name,
         (|| -> PyResult<Matrix4<f64>> {
@@ -213,7 +237,7 @@ pub fn matrix4(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix4<f64>> {
 }
 
 /// A stack of poses `(M, 4, 4)` (or a single `(4, 4)`), for waypoints.
-pub fn poses(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Matrix4<f64>>> {
+pub fn poses(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<Vec<Matrix4<f64>>> {
     crate::errors::tag(
         name,
         (|| -> PyResult<Vec<Matrix4<f64>>> {
@@ -308,7 +332,10 @@ pub fn dof_list(obj: Option<&Bound<'_, PyAny>>) -> PyResult<DofMask> {
 }
 
 /// A 1-D complex128 array (descriptors).
-pub fn complex_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<num_complex::Complex64>> {
+pub fn complex_vector(
+    obj: &Bound<'_, PyAny>,
+    name: &'static str,
+) -> PyResult<Vec<num_complex::Complex64>> {
     crate::errors::tag(
         name,
         (|| -> PyResult<Vec<num_complex::Complex64>> {
@@ -320,19 +347,29 @@ pub fn complex_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<num_co
                         describe(obj)
                     ))
                 })?;
-            Ok(arr.as_array().iter().copied().collect())
+            let mut out = buffer(arr.len(), name)?;
+            out.extend(arr.as_array().iter().copied());
+            Ok(out)
         })(),
     )
 }
 
 /// A real 2-D matrix of any shape.
-pub fn matrix(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<nalgebra::DMatrix<f64>> {
+pub fn matrix(obj: &Bound<'_, PyAny>, name: &'static str) -> PyResult<nalgebra::DMatrix<f64>> {
     crate::errors::tag(
         name,
         (|| -> PyResult<nalgebra::DMatrix<f64>> {
             let (shape, data) = as_f64(obj, name, "(R, C)", interaction_err)?;
             match shape.as_slice() {
-                [r, c] => Ok(nalgebra::DMatrix::from_row_slice(*r, *c, &data)),
+                [r, c] => {
+                    // nalgebra's copy is not fallible: check the room first
+                    fsvs_core::memory::reserve(
+                        name,
+                        fsvs_core::memory::bytes_of::<f64>(data.len()),
+                    )
+                    .py_err()?;
+                    Ok(nalgebra::DMatrix::from_row_slice(*r, *c, &data))
+                }
                 _ => Err(InteractionError::new_err(format!(
                     "{name}: expected a 2-D matrix, got shape {}",
                     fmt_shape(&shape)
@@ -342,13 +379,25 @@ pub fn matrix(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<nalgebra::DMatrix<
     )
 }
 
-/// `(N, 2)` float64 array from points.
+/// `(N, 2)` float64 array from points. The data is a fallibly allocated Rust buffer
+/// that numpy takes over (no allocation by numpy, which would panic on failure); a
+/// refusal is a `MemoryError` naming `result`.
 pub fn points_to_py<'py>(py: Python<'py>, pts: &[Point2]) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows: Vec<Vec<f64>> = pts.iter().map(|p| p.to_vec()).collect();
-    if rows.is_empty() {
-        return Ok(PyArray2::zeros(py, [0, 2], false));
-    }
-    PyArray2::from_vec2(py, &rows).map_err(|e| ContourError::new_err(e.to_string()))
+    let mut flat = buffer::<f64>(2 * pts.len(), "result")?;
+    flat.extend(pts.iter().flatten());
+    PyArray1::from_vec(py, flat).reshape([pts.len(), 2])
+}
+
+/// A 1-D float64 array of a vector the result owns (numpy takes the buffer over: no copy).
+pub fn owned_vec_to_py(py: Python<'_>, v: Vec<f64>) -> Bound<'_, PyArray1<f64>> {
+    PyArray1::from_vec(py, v)
+}
+
+/// A 1-D float64 array of an `N`-sized slice, copied into a fallibly allocated buffer.
+pub fn slice_to_py<'py>(py: Python<'py>, v: &[f64]) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let mut out = buffer::<f64>(v.len(), "result")?;
+    out.extend_from_slice(v);
+    Ok(PyArray1::from_vec(py, out))
 }
 
 /// A row-major `(r, c)` float64 array from a column-major nalgebra matrix.
@@ -361,13 +410,10 @@ where
     C: nalgebra::Dim,
     S: nalgebra::RawStorage<f64, R, C>,
 {
-    let rows: Vec<Vec<f64>> = (0..m.nrows())
-        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
-        .collect();
-    if rows.is_empty() || m.ncols() == 0 {
-        return Ok(PyArray2::zeros(py, [m.nrows(), m.ncols()], false));
-    }
-    PyArray2::from_vec2(py, &rows).map_err(|e| GeometryError::new_err(e.to_string()))
+    let (r, c) = (m.nrows(), m.ncols());
+    let mut flat = buffer::<f64>(r * c, "result")?;
+    flat.extend((0..r).flat_map(|i| (0..c).map(move |j| m[(i, j)])));
+    PyArray1::from_vec(py, flat).reshape([r, c])
 }
 
 /// A 1-D float64 array.

@@ -12,12 +12,13 @@ use fsvs_core::geometry::GeometryError as CoreGeometryError;
 use fsvs_core::image::ImageError as CoreImageError;
 use fsvs_core::interaction::InteractionError as CoreInteractionError;
 use fsvs_core::laws::{LawError as CoreLawError, PathError as CorePathError};
+use fsvs_core::memory::AllocError as CoreAllocError;
 use fsvs_core::moments::MomentError as CoreMomentError;
 use fsvs_core::registration::RegistrationError as CoreRegistrationError;
 use fsvs_core::rotation::RotationError as CoreRotationError;
 use fsvs_core::shift::ShiftError as CoreShiftError;
 use pyo3::create_exception;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::PyTypeInfo;
 
@@ -172,7 +173,10 @@ pub trait ToPyErr {
 
 impl ToPyErr for CoreContourError {
     fn to_py(&self) -> PyErr {
-        raise::<ContourError>(self.to_string(), self.parameter())
+        match self {
+            CoreContourError::Memory(e) => e.to_py(),
+            other => raise::<ContourError>(other.to_string(), other.parameter()),
+        }
     }
 }
 
@@ -184,19 +188,26 @@ impl ToPyErr for CoreCameraError {
 
 impl ToPyErr for CoreGeometryError {
     fn to_py(&self) -> PyErr {
-        raise::<GeometryError>(self.to_string(), self.parameter())
+        match self {
+            CoreGeometryError::Memory(e) => e.to_py(),
+            other => raise::<GeometryError>(other.to_string(), other.parameter()),
+        }
     }
 }
 
 impl ToPyErr for CoreMomentError {
     fn to_py(&self) -> PyErr {
-        raise::<MomentError>(self.to_string(), self.parameter())
+        match self {
+            CoreMomentError::Memory(e) => e.to_py(),
+            other => raise::<MomentError>(other.to_string(), other.parameter()),
+        }
     }
 }
 
 impl ToPyErr for CoreShiftError {
     fn to_py(&self) -> PyErr {
         match self {
+            CoreShiftError::Memory(e) => e.to_py(),
             CoreShiftError::Contour(e) => e.to_py(),
             other => raise::<ShiftError>(other.to_string(), other.parameter()),
         }
@@ -206,6 +217,7 @@ impl ToPyErr for CoreShiftError {
 impl ToPyErr for CoreInteractionError {
     fn to_py(&self) -> PyErr {
         match self {
+            CoreInteractionError::Memory(e) => e.to_py(),
             CoreInteractionError::Contour(e) => e.to_py(),
             other => raise::<InteractionError>(other.to_string(), other.parameter()),
         }
@@ -215,6 +227,7 @@ impl ToPyErr for CoreInteractionError {
 impl ToPyErr for CoreRotationError {
     fn to_py(&self) -> PyErr {
         match self {
+            CoreRotationError::Memory(e) => e.to_py(),
             CoreRotationError::Contour(e) => e.to_py(),
             CoreRotationError::Geometry(e) => e.to_py(),
             other => raise::<RotationError>(other.to_string(), other.parameter()),
@@ -225,6 +238,7 @@ impl ToPyErr for CoreRotationError {
 impl ToPyErr for CoreLawError {
     fn to_py(&self) -> PyErr {
         match self {
+            CoreLawError::Memory(e) => e.to_py(),
             CoreLawError::Contour(e) => e.to_py(),
             CoreLawError::Interaction(e) => e.to_py(),
             CoreLawError::Shift(e) => e.to_py(),
@@ -240,6 +254,7 @@ impl ToPyErr for CoreLawError {
 impl ToPyErr for CorePathError {
     fn to_py(&self) -> PyErr {
         match self {
+            CorePathError::Memory(e) => e.to_py(),
             CorePathError::Law(e) => e.to_py(),
             CorePathError::Geometry(e) => e.to_py(),
             other => raise::<PathError>(other.to_string(), other.parameter()),
@@ -250,6 +265,7 @@ impl ToPyErr for CorePathError {
 impl ToPyErr for CoreRegistrationError {
     fn to_py(&self) -> PyErr {
         match self {
+            CoreRegistrationError::Memory(e) => e.to_py(),
             CoreRegistrationError::Contour(e) => e.to_py(),
             CoreRegistrationError::Shift(e) => e.to_py(),
             CoreRegistrationError::Geometry(e) => e.to_py(),
@@ -262,12 +278,22 @@ impl ToPyErr for CoreImageError {
     fn to_py(&self) -> PyErr {
         let (msg, parameter) = (self.to_string(), self.parameter());
         match self {
+            CoreImageError::Memory(e) => e.to_py(),
             CoreImageError::Invalid { .. } => raise::<ImageError>(msg, parameter),
             CoreImageError::NoContour(_) => raise::<NoContourError>(msg, parameter),
             CoreImageError::Ambiguous(_) => raise::<AmbiguousContourError>(msg, parameter),
             CoreImageError::BorderContact(_) => raise::<BorderContactError>(msg, parameter),
             CoreImageError::Render { .. } => raise::<RenderError>(msg, parameter),
         }
+    }
+}
+
+/// A refused allocation is Python's `MemoryError` (not an `FsvsError`: the input is
+/// valid, the machine is short of memory), with `parameter` naming the argument whose
+/// size it is and a message with the bytes asked for.
+impl ToPyErr for CoreAllocError {
+    fn to_py(&self) -> PyErr {
+        raise::<PyMemoryError>(self.to_string(), self.parameter())
     }
 }
 

@@ -97,7 +97,10 @@ pub fn project_points<'py>(
     let m = matrix4(cMo, "cMo")?;
     let p = points3(points, "points")?;
     let (xy, z) = py.detach(|| core::project_points(&m, &p)).py_err()?;
-    Ok((points_to_py(py, &xy)?, vec_to_py(py, &z)))
+    Ok((
+        points_to_py(py, &xy)?,
+        crate::convert::owned_vec_to_py(py, z),
+    ))
 }
 
 /// Warps normalized points ``(N, 2)`` by a camera rotation (infinite homography):

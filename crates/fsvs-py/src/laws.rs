@@ -97,8 +97,8 @@ law_pymethods! {
 
     /// Last error ``s - s*`` ``(2N,)``, interleaved x0, y0, x1, ...
     #[getter]
-    fn error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        crate::convert::vec_to_py(py, self.inner.lock().error().as_slice())
+    fn error<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        crate::convert::slice_to_py(py, self.inner.lock().error().as_slice())
     }
 }
 

@@ -4,7 +4,7 @@ use fsvs_core::laws::{self as core, NormalOptions};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
-use crate::convert::{depths, points_to_py, vec_to_py};
+use crate::convert::{depths, points_to_py};
 use crate::errors::MapPyErr;
 use crate::servo::law_pymethods;
 
@@ -80,7 +80,7 @@ law_pymethods! {
     }
     /// The normal error of the last call ``(N,)``.
     #[getter]
-    fn error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_to_py(py, self.inner.lock().error().as_slice())
+    fn error<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        crate::convert::slice_to_py(py, self.inner.lock().error().as_slice())
     }
 }

@@ -4,7 +4,7 @@ use fsvs_core::shift::{self as core, ShiftMethod};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 
-use crate::convert::{points, vec_to_py};
+use crate::convert::points;
 use crate::errors::MapPyErr;
 
 /// Result of :func:`estimate_shift`.
@@ -148,5 +148,5 @@ pub fn shift_scores<'py>(
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
     let q = py.detach(|| core::shift_scores(&c, &d, m)).py_err()?;
-    Ok(vec_to_py(py, &q))
+    Ok(crate::convert::owned_vec_to_py(py, q))
 }

@@ -850,6 +850,10 @@ impl ContourExtractor {
                 "expected a uint8 image (or finite numbers)",
             ));
         }
+        // the smoothed image, the region labels and the traced boundaries (measured
+        // at 0.3–17 bytes per pixel by `tests/memory_budget.rs`, the most for a
+        // one-pixel checkerboard)
+        crate::memory::reserve("image", (w * h).saturating_mul(EXTRACT_BYTES_PER_PIXEL))?;
         let mut smoothed = std::mem::take(&mut self.smoothed);
         let result = if options.smooth_sigma > 0.0 {
             let kernel = gaussian_kernel(options.smooth_sigma, "smooth_sigma")?;
@@ -1138,6 +1142,9 @@ impl ContourExtractor {
 
 /// Widest contour smoothing done by a direct convolution, vertices (beyond: FFT).
 const DIRECT_SIGMA: f64 = 4.0;
+
+/// The peak working set of [`ContourExtractor::extract`] per pixel (bytes).
+const EXTRACT_BYTES_PER_PIXEL: usize = 24;
 
 /// [`ContourExtractor::extract`] with a fresh extractor.
 pub fn extract_outline<T: Sample>(

@@ -26,6 +26,9 @@ pub mod render;
 /// Errors of the image functions. Every variant names the offending input.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ImageError {
+    /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
+    #[error(transparent)]
+    Memory(#[from] crate::memory::AllocError),
     /// The image (or an option) is malformed: size, stride, non-finite samples.
     #[error("{name}: {reason}")]
     Invalid {
@@ -227,6 +230,7 @@ impl ImageError {
     /// The argument the error is about (`None` for a contour that was not found).
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
+            Self::Memory(e) => e.parameter(),
             Self::Invalid { name, .. } | Self::Render { name, .. } => Some(name),
             Self::NoContour(_) | Self::Ambiguous(_) | Self::BorderContact(_) => None,
         }

@@ -25,6 +25,9 @@ pub const MAX_PIXELS: usize = 1 << 28;
 /// Largest vertex coordinate accepted, pixels.
 pub const MAX_COORDINATE: f64 = 1e6;
 
+/// The peak working set of [`Renderer::render_image`] per pixel (bytes).
+const RENDER_BYTES_PER_PIXEL: usize = 16;
+
 /// Options of [`Renderer::render`]; `RenderOptions { blur_sigma: 1.0, ..Default::default() }`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RenderOptions {
@@ -273,7 +276,13 @@ impl Renderer {
         noise: Option<Noise<'_>>,
     ) -> Result<Vec<u8>, ImageError> {
         check_size(width, height)?;
-        let mut out = vec![0u8; width * height];
+        // the output, the coverage and, with a blur, its two buffers (measured at
+        // 12 bytes per pixel with a blur by `tests/memory_budget.rs`)
+        crate::memory::reserve(
+            "size",
+            (width * height).saturating_mul(RENDER_BYTES_PER_PIXEL),
+        )?;
+        let mut out = crate::memory::try_vec(width * height, 0u8, "size")?;
         self.render(polygons, width, height, options, noise, &mut out)?;
         Ok(out)
     }

@@ -183,6 +183,10 @@ impl CorrespondenceFreeIbvs {
         depth: Depths,
         opts: CorrespondenceFreeOptions,
     ) -> Result<Self, LawError> {
+        validate(desired, "desired")?;
+        // the aligner and the IBVS law: measured at 672–775 bytes per point by
+        // `tests/memory_budget.rs`
+        crate::memory::reserve_points("desired", desired.len(), 1000)?;
         let aligner = ShiftAligner::new(desired, opts.shift_method, opts.subsample)?;
         let n = desired.len();
         Ok(Self {

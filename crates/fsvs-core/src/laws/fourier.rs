@@ -24,6 +24,10 @@ use crate::descriptors::{lowest_frequencies, signed_frequency, to_complex, FftPa
 use crate::interaction::{point_rows, Depths};
 use crate::{Point2, Twist};
 
+/// The peak working set of the constructor per desired point (bytes; measured at
+/// 744–930 by `tests/memory_budget.rs`, prime N with rustfft's Bluestein plans).
+const PEAK_BYTES_PER_POINT: usize = 1200;
+
 /// Settings of [`FourierIbvs`] (`FourierOptions { frequencies: Some(16), ..Default::default() }`).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct FourierOptions {
@@ -66,6 +70,7 @@ impl FourierIbvs {
         check_points(desired, "desired")?;
         let n = desired.len();
         depth.check(n)?;
+        crate::memory::reserve_points("desired", desired.len(), PEAK_BYTES_PER_POINT)?;
         let servo = Servo::new(&opts.servo)?;
         let k = opts.frequencies.unwrap_or(n);
         if k == 0 || k > n {

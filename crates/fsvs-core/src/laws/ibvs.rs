@@ -8,6 +8,10 @@ use crate::contour::{check_points_min, check_same_length, MIN_FEATURE_POINTS};
 use crate::interaction::{fill_interaction, Depths};
 use crate::{Point2, Twist};
 
+/// The peak working set of the constructor per desired point (bytes; measured at
+/// 384 by `tests/memory_budget.rs`, prime N with rustfft's Bluestein plans).
+const PEAK_BYTES_PER_POINT: usize = 480;
+
 /// Point IBVS with a chosen interaction matrix and DOF mask.
 ///
 /// Shapes: `N` points, `e` and `s` of length `2N`, `L` of shape `2N × 6`,
@@ -38,6 +42,7 @@ impl Ibvs {
     pub fn new(desired: &[Point2], depth: Depths, opts: ServoOptions) -> Result<Self, LawError> {
         check_points_min(desired, "desired", MIN_FEATURE_POINTS)?;
         depth.check(desired.len())?;
+        crate::memory::reserve_points("desired", desired.len(), PEAK_BYTES_PER_POINT)?;
         let mut servo = Servo::new(&opts)?;
         let n = desired.len();
         let mut l_desired = DMatrix::zeros(2 * n, 6);

@@ -59,6 +59,9 @@ pub use straight_line::{RotationSource, StraightLineOptions, StraightLineServo};
 /// Errors of the control laws.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum LawError {
+    /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
+    #[error(transparent)]
+    Memory(#[from] crate::memory::AllocError),
     /// Invalid contour.
     #[error(transparent)]
     Contour(#[from] ContourError),
@@ -309,6 +312,7 @@ impl LawError {
     /// `weights`, `depth`, `rcond`, `desired`, `current`, ...), if it names one.
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
+            Self::Memory(e) => e.parameter(),
             Self::Contour(e) => e.parameter(),
             Self::Interaction(e) => e.parameter(),
             Self::Shift(e) => e.parameter(),

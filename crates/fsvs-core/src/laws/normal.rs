@@ -29,6 +29,10 @@ use crate::interaction::{point_rows, Depths};
 use crate::shift::{ShiftEstimate, ShiftMethod};
 use crate::{Point2, Twist};
 
+/// The peak working set of the constructor per desired point (bytes; measured at
+/// 504–607 by `tests/memory_budget.rs`, prime N with rustfft's Bluestein plans).
+const PEAK_BYTES_PER_POINT: usize = 800;
+
 /// Unit normals of a closed contour into `out` (same length): central differences
 /// rotated by −90°. Errors if two neighbours of a point coincide.
 pub fn contour_normals_into(points: &[Point2], out: &mut [Point2]) -> Result<(), ContourError> {
@@ -53,7 +57,7 @@ pub fn contour_normals_into(points: &[Point2], out: &mut [Point2]) -> Result<(),
 /// Unit normals `(N, 2)` of a closed contour (N ≥ 8, finite, non-degenerate).
 pub fn contour_normals(points: &[Point2]) -> Result<Vec<Point2>, ContourError> {
     validate(points, "points")?;
-    let mut out = vec![[0.0; 2]; points.len()];
+    let mut out = crate::memory::try_vec(points.len(), [0.0; 2], "points")?;
     contour_normals_into(points, &mut out)?;
     Ok(out)
 }
@@ -110,6 +114,7 @@ impl NormalContourIbvs {
         validate(desired, "desired")?;
         let n = desired.len();
         depth.check(n)?;
+        crate::memory::reserve_points("desired", desired.len(), PEAK_BYTES_PER_POINT)?;
         let mut servo = Servo::new(&opts.servo)?;
         let aligner = ShiftAligner::new(desired, opts.shift_method, true)?;
         let normals = contour_normals(desired)?;

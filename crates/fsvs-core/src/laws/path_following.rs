@@ -34,6 +34,9 @@ use crate::{Point2, Twist};
 /// Errors of path following.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum PathError {
+    /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
+    #[error(transparent)]
+    Memory(#[from] crate::memory::AllocError),
     /// A law error (contour, depth, gain).
     #[error(transparent)]
     Law(#[from] LawError),
@@ -160,6 +163,10 @@ impl PathFollowingServo {
         for w in waypoints {
             check_pose(w, "waypoints")?;
         }
+        crate::contour::check_points(desired, "desired").map_err(LawError::from)?;
+        // the aligner and the Fourier law: measured at 1160–1700 bytes per point by
+        // `tests/memory_budget.rs`
+        crate::memory::reserve_points("desired", desired.len(), 2000)?;
         let aligner = Aligner::new(desired, opts.correspondence).map_err(LawError::from)?;
         let law = FourierIbvs::new(
             desired,
@@ -514,6 +521,7 @@ impl PathError {
     /// The argument the error is about (`reach_tolerance_m`, `weight_bounds`, ...).
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
+            Self::Memory(e) => e.parameter(),
             Self::Law(e) => e.parameter(),
             Self::Geometry(e) => e.parameter(),
             Self::BadSetting { name, .. } => Some(name),

@@ -32,6 +32,10 @@ use crate::interaction::{point_rows, Depths, DofMask};
 use crate::rotation::{Axes, RotationEstimator, RotationModel, RotationOptions};
 use crate::{Point2, Twist};
 
+/// The peak working set of the constructor per desired point (bytes; measured at
+/// 776–879 by `tests/memory_budget.rs`, prime N with rustfft's Bluestein plans).
+const PEAK_BYTES_PER_POINT: usize = 1200;
+
 /// How the straight-line servo estimates the rotation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RotationSource {
@@ -146,6 +150,7 @@ impl StraightLineServo {
         validate(desired, "desired")?;
         let n = desired.len();
         depth.check(n)?;
+        crate::memory::reserve_points("desired", desired.len(), PEAK_BYTES_PER_POINT)?;
         check_gain("gain", servo.gain)?;
         let rotation_gain = check_gain("rotation_gain", rotation_gain.unwrap_or(servo.gain))?;
         let servo = Servo::new(&servo)?;
