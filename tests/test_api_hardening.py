@@ -343,3 +343,74 @@ def test_straight_line_servo_keeps_its_state_when_a_call_raises(correspondence: 
         for n in names:
             np.testing.assert_array_equal(np.array(getattr(law, n)), before[n], err_msg=n)
         np.testing.assert_array_equal(law.velocity(good), law.velocity(good))
+
+
+def _getters(law: Any) -> dict[str, Any]:
+    """Every public attribute that is not a method, as a comparable value."""
+    out = {}
+    for name in dir(law):
+        if name.startswith("_"):
+            continue
+        value = getattr(law, name)
+        if callable(value):
+            continue
+        out[name] = np.array(value, dtype=object if value is None else None)
+    return out
+
+
+def _calls(index: int) -> tuple[Any, Any, list[Any]]:
+    """(law, good call, bad calls) for every law: each bad call raises a ValueError."""
+    collinear = np.column_stack([np.linspace(0.0, 0.1, 64), np.linspace(0.0, 0.1, 64)])
+    flat = np.full((64, 2), 0.1)
+    nan = D.copy()
+    nan[5, 0] = np.nan
+    generic = [flat, collinear, D * 1e-200, D * 1e200, nan, np.vstack([D, D[:5]]), D[:7]]
+    waypoints = np.stack([np.eye(4), np.eye(4)])
+    waypoints[1, 0, 3] = 0.05
+    laws: list[tuple[Any, Any]] = [
+        (fsvs.IBVS(D, 1.0), D * 1.02),
+        (fsvs.FourierIBVS(D, 1.0, frequencies=16), D * 1.02),
+        (fsvs.CorrespondenceFreeIBVS(D, 1.0), np.roll(D, 3, axis=0) * 1.02),
+        (fsvs.NormalContourIBVS(D, 1.0), np.roll(D, 3, axis=0) * 1.02),
+        (fsvs.StraightLineServo(D, 1.0, correspondence="given"), D * 1.02),
+        (fsvs.MomentsServo(D, 1.0), D * 1.02),
+        (fsvs.PathFollowingServo(D, 1.0, waypoints), np.roll(D, 3, axis=0) * 1.02),
+        (fsvs.PathFollowingServo(D, 1.0, waypoints, correspondence="given"), D * 1.02),
+        (fsvs.PathFollowingServo(D, 1.0, waypoints, correspondence="shift"), D * 1.02),
+        (fsvs.PBVS(plane=([0.0, 0.0, 1.0], 1.0), desired=D), np.roll(D, 3, axis=0) * 1.02),
+        (
+            fsvs.PBVS(plane=([0.0, 0.0, 1.0], 1.0), desired=D, correspondence="given"),
+            D * 1.02,
+        ),
+    ]
+    law, good = laws[index]
+    return law, good, generic
+
+
+def _velocity(law: Any, current: Any) -> Any:
+    if isinstance(law, fsvs.PBVS):
+        return law.velocity_from_contour(current)
+    return law.velocity(current)
+
+
+@pytest.mark.parametrize("index", range(11))
+def test_every_law_keeps_its_state_when_a_call_raises(index: int) -> None:
+    """A velocity call that raises changes no getter of any law (issue 17: the path
+    following servo with the given correspondence moved ``error_rms``)."""
+    law, good, bads = _calls(index)
+    raised = 0
+    for bad in bads:
+        _velocity(law, good)
+        before = _getters(law)
+        try:
+            _velocity(law, bad)
+        except ValueError:
+            raised += 1
+        else:
+            continue  # an input this law accepts (a point law takes collinear points)
+        after = _getters(law)
+        assert after.keys() == before.keys()
+        for name in before:
+            np.testing.assert_array_equal(after[name], before[name], err_msg=f"{name} {bad[:2]}")
+        np.testing.assert_array_equal(_velocity(law, good), _velocity(law, good))
+    assert raised >= 3, raised

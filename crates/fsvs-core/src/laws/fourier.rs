@@ -58,8 +58,12 @@ pub struct FourierIbvs {
     cols: Vec<Complex64>,
     spec: Vec<Complex64>,
     error: DVector<f64>,
+    /// The error before the last [`compute_error`](FourierIbvs::compute_error), for
+    /// [`revert_error`](FourierIbvs::revert_error).
+    previous_error: DVector<f64>,
     rhs: DVector<f64>,
     point_error_sq: f64,
+    previous_point_error_sq: f64,
 }
 
 impl FourierIbvs {
@@ -94,8 +98,10 @@ impl FourierIbvs {
             cols: vec![Complex64::new(0.0, 0.0); 6 * n],
             spec: vec![Complex64::new(0.0, 0.0); n],
             error: DVector::zeros(2 * k),
+            previous_error: DVector::zeros(2 * k),
             rhs: DVector::zeros(2 * k),
             point_error_sq: 0.0,
+            previous_point_error_sq: 0.0,
         };
         law.set_weights(opts.weights.as_deref())?;
         let desired_pts = law.desired.clone();
@@ -181,6 +187,10 @@ impl FourierIbvs {
     pub fn compute_error(&mut self, current: &[Point2]) -> Result<&DVector<f64>, LawError> {
         check_same_length(current, "current", &self.desired, "desired")?;
         check_points(current, "current")?;
+        // the last error moves to `previous_error` (for `revert_error`); every entry
+        // of `error` is written below
+        std::mem::swap(&mut self.error, &mut self.previous_error);
+        self.previous_point_error_sq = self.point_error_sq;
         to_complex(current, &mut self.spec);
         self.fft.forward(&mut self.spec);
         let mut total = 0.0;
@@ -194,6 +204,14 @@ impl FourierIbvs {
             self.error[2 * j + 1] = e.im;
         }
         Ok(&self.error)
+    }
+
+    /// Undoes the last successful [`compute_error`](Self::compute_error) (the error
+    /// and its RMS): for a law whose step fails after it, so that the failed call
+    /// changes no getter (call it at most once after a `compute_error`).
+    pub(crate) fn revert_error(&mut self) {
+        std::mem::swap(&mut self.error, &mut self.previous_error);
+        self.point_error_sq = self.previous_point_error_sq;
     }
 
     /// The velocity `v = −λ·J_F⁺·(W·e_F)` for `current` (same order as `desired`).

@@ -31,6 +31,17 @@ use crate::geometry::{check_pose, so3_log, split, GeometryError};
 use crate::interaction::{Depths, DofMask};
 use crate::{Point2, Twist};
 
+/// How far a [`PathFollowingServo::velocity`] call got (what a failure undoes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Progress {
+    /// Nothing changed yet.
+    None,
+    /// The aligner moved.
+    Aligned,
+    /// The aligner and the law's error moved.
+    Error,
+}
+
 /// Errors of path following.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum PathError {
@@ -123,6 +134,9 @@ pub struct PathFollowingServo {
     m: DMatrix<f64>,
     weights: Vec<f64>,
     free: Vec<bool>,
+    /// `weights` and `free` of the last call, swapped back when a call fails.
+    previous_weights: Vec<f64>,
+    previous_free: Vec<bool>,
     v_des: Twist,
     cosine: f64,
     bound_active: bool,
@@ -197,6 +211,8 @@ impl PathFollowingServo {
             m: DMatrix::zeros(6, n2),
             weights: vec![1.0; n2],
             free: vec![true; n2],
+            previous_weights: vec![1.0; n2],
+            previous_free: vec![true; n2],
             v_des: [0.0; 6],
             cosine: 1.0,
             bound_active: false,
@@ -295,6 +311,12 @@ impl PathFollowingServo {
     ) -> Result<&DMatrix<f64>, PathError> {
         let aligned = self.aligner.align(current).map_err(LawError::from)?;
         self.law.compute_error(aligned)?;
+        self.fill_weight_matrix()?;
+        Ok(&self.m)
+    }
+
+    /// `M` from the law's error just computed.
+    fn fill_weight_matrix(&mut self) -> Result<(), PathError> {
         let rms = self.law.error_rms();
         let g = self.law.servo_mut().lambda(|| rms);
         let p = self
@@ -307,7 +329,7 @@ impl PathFollowingServo {
                 self.m[(i, j)] = -g * p[(i, j)] * e[j];
             }
         }
-        Ok(&self.m)
+        Ok(())
     }
 
     fn twist_to(&self, d_m_c: &Matrix4<f64>, target: &Matrix4<f64>) -> (Twist, f64, f64) {
@@ -343,7 +365,55 @@ impl PathFollowingServo {
         if let Some(m) = d_m_c {
             check_pose(m, "cdMc")?;
         }
-        self.compute_weight_matrix(current)?;
+        // A call that raises changes no getter: the scalars are saved, the weights
+        // double-buffered, and the alignment and the law's error reverted when the
+        // step fails after them.
+        let saved = (
+            self.pose,
+            self.index,
+            self.v_des,
+            self.cosine,
+            self.bound_active,
+            self.law.applied_gain(),
+        );
+        std::mem::swap(&mut self.weights, &mut self.previous_weights);
+        std::mem::swap(&mut self.free, &mut self.previous_free);
+        let mut progress = Progress::None;
+        let out = self.step(current, d_m_c, &mut progress);
+        if out.is_err() {
+            if progress != Progress::None {
+                self.aligner.revert();
+            }
+            if progress == Progress::Error {
+                self.law.revert_error();
+            }
+            (
+                self.pose,
+                self.index,
+                self.v_des,
+                self.cosine,
+                self.bound_active,
+            ) = (saved.0, saved.1, saved.2, saved.3, saved.4);
+            self.law.servo_mut().set_applied_gain(saved.5);
+            std::mem::swap(&mut self.weights, &mut self.previous_weights);
+            std::mem::swap(&mut self.free, &mut self.previous_free);
+        }
+        out
+    }
+
+    /// [`velocity`](Self::velocity) after its checks; `progress` says how far the
+    /// alignment and the error got, for the caller to undo them on a failure.
+    fn step(
+        &mut self,
+        current: &[Point2],
+        d_m_c: Option<&Matrix4<f64>>,
+        progress: &mut Progress,
+    ) -> Result<Twist, PathError> {
+        self.aligner.align(current).map_err(LawError::from)?;
+        *progress = Progress::Aligned;
+        self.law.compute_error(self.aligner.aligned())?;
+        *progress = Progress::Error;
+        self.fill_weight_matrix()?;
         self.pose = match d_m_c {
             Some(m) => *m,
             None => self.aligner.pose(&self.plane.0, self.plane.1)?,

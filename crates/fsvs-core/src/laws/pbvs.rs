@@ -91,9 +91,34 @@ impl Pbvs {
             "velocity_from_contour needs the desired contour (desired=...)",
         ))?;
         aligner.align(current)?;
-        self.pose = aligner.pose(&n, d)?;
-        let (r, t) = split(&self.pose);
-        self.law(&r, &t)
+        let pose = aligner.pose(&n, d);
+        let out = self.transaction(|law| {
+            law.pose = pose?;
+            let (r, t) = split(&law.pose);
+            law.law(&r, &t)
+        });
+        if out.is_err() {
+            // the alignment succeeded: a call that raises changes no getter
+            if let Some(a) = self.aligner.as_mut() {
+                a.revert();
+            }
+        }
+        out
+    }
+
+    /// Runs `step`, putting back the pose and the applied gain if it fails (a call
+    /// that raises changes no getter).
+    fn transaction(
+        &mut self,
+        step: impl FnOnce(&mut Self) -> Result<Twist, LawError>,
+    ) -> Result<Twist, LawError> {
+        let (pose, applied) = (self.pose, self.servo.applied_gain());
+        let out = step(self);
+        if out.is_err() {
+            self.pose = pose;
+            self.servo.set_applied_gain(applied);
+        }
+        out
     }
 
     /// The last shift of the contour alignment (0 before the first call or
@@ -110,9 +135,11 @@ impl Pbvs {
     /// The velocity for the camera pose `cdMc` (4 × 4, desired frame).
     pub fn velocity(&mut self, cd_m_c: &Matrix4<f64>) -> Result<Twist, LawError> {
         check_pose(cd_m_c, "cdMc")?;
-        self.pose = *cd_m_c;
-        let (r, t) = split(cd_m_c);
-        self.law(&r, &t)
+        self.transaction(|law| {
+            law.pose = *cd_m_c;
+            let (r, t) = split(cd_m_c);
+            law.law(&r, &t)
+        })
     }
 
     /// The velocity from corresponded `current` and `desired` points (normalized,
@@ -127,9 +154,12 @@ impl Pbvs {
                 "velocity_from_points needs the object plane in the desired frame".into(),
             ))
         })?;
-        self.pose = homography_pose(&estimate_homography(current, desired)?, &n, d)?;
-        let (r, t) = split(&self.pose);
-        self.law(&r, &t)
+        let pose = homography_pose(&estimate_homography(current, desired)?, &n, d)?;
+        self.transaction(|law| {
+            law.pose = pose;
+            let (r, t) = split(&law.pose);
+            law.law(&r, &t)
+        })
     }
 
     fn law(&mut self, r: &Matrix3<f64>, t: &Vector3<f64>) -> Result<Twist, LawError> {
