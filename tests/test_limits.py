@@ -121,3 +121,67 @@ def test_a_refused_allocation_is_a_memory_error_naming_the_argument() -> None:
         assert parameter in _NAMES[name], (name, got)
         assert message.startswith(f"{parameter}: cannot allocate "), (name, got)
         assert "bytes" in message, (name, got)
+
+
+# Long core calls and Ctrl-C: each call below runs for seconds (measured worst cases in
+# docs/reliability.md); the child reports when it starts, the test sends SIGINT 0.3 s
+# later, and the call must stop with KeyboardInterrupt within a second.
+_LONG = textwrap.dedent(
+    """
+    import sys, time
+    import numpy as np
+    import fsvs
+
+    which = sys.argv[1]
+    n = 16384
+    t = 2 * np.pi * np.arange(n) / n
+    r = 1 + 0.1 * np.cos(2 * t) + 0.08 * np.sin(3 * t)
+    D = 0.1 * np.column_stack([r * np.cos(t), r * np.sin(t)]) + 0.01
+    C = fsvs.warp_rotation(D, fsvs.so3_exp([0.05, -0.04, 0.2]))
+    square = np.array([[100.0, 100.0], [3000.0, 120.0], [2900.0, 3000.0], [120.0, 2900.0]])
+    image = fsvs.render_polygons([square], 4096, 4096)
+    calls = {
+        "estimate_rotation": lambda: fsvs.estimate_rotation(
+            C, D, axes="xyz", max_iterations=10000, tolerance_deg=1e-300
+        ),
+        "render_polygons": lambda: fsvs.render_polygons([square], 4096, 4096, blur_sigma=200.0),
+        "contour_outline": lambda: fsvs.contour_outline(image, smooth_sigma=200.0),
+    }
+    print("start", flush=True)
+    t0 = time.perf_counter()
+    try:
+        calls[which]()
+    except KeyboardInterrupt:
+        print(f"interrupted {time.perf_counter() - t0:.3f}", flush=True)
+    else:
+        print(f"finished {time.perf_counter() - t0:.3f}", flush=True)
+    """
+)
+
+
+@pytest.mark.parametrize("which", ["estimate_rotation", "render_polygons", "contour_outline"])
+def test_a_long_core_call_stops_on_ctrl_c(which: str) -> None:
+    import signal
+    import time
+
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _LONG, which],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert proc.stdout is not None
+        assert proc.stdout.readline().strip() == "start"
+        time.sleep(0.3)
+        sent = time.perf_counter()
+        proc.send_signal(signal.SIGINT)
+        line = proc.stdout.readline().split()
+        stopped = time.perf_counter() - sent
+        assert proc.wait(timeout=30) == 0, proc.stderr.read() if proc.stderr else ""
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert line and line[0] == "interrupted", line
+    assert stopped < 1.0, stopped

@@ -15,6 +15,7 @@
 //!   that compare points one to one;
 //! * [`registration`]: homography and pose between two contours without correspondences;
 //! * [`rotation`]: the Fourier–Taylor rotation estimate (paper §3.2, Algorithm 2);
+//! * [`interrupt`]: cooperative interruption of the long calls (Ctrl-C);
 //! * [`memory`]: fallible allocation of the buffers sized by the input (`AllocError`);
 //! * [`laws`]: the control laws (IBVS, Fourier IBVS, correspondence-free IBVS,
 //!   straight-line servo, path following).
@@ -32,6 +33,7 @@ pub mod descriptors;
 pub mod geometry;
 pub mod image;
 pub mod interaction;
+pub mod interrupt;
 pub mod laws;
 mod linalg;
 pub mod memory;

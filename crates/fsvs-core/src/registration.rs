@@ -82,6 +82,9 @@ pub enum RegistrationError {
     /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
     #[error(transparent)]
     Memory(#[from] crate::memory::AllocError),
+    /// The call was interrupted ([`crate::interrupt`]; Python's `KeyboardInterrupt`).
+    #[error(transparent)]
+    Interrupted(#[from] crate::interrupt::Interrupted),
     /// A contour is invalid (too few points, non-finite, constant or collinear).
     #[error(transparent)]
     Contour(#[from] ContourError),
@@ -560,7 +563,7 @@ impl ContourRegistration {
                 self.nearest[m] = self.seg_of_work[(m + s) % n];
             }
             refined += 1;
-            let Some(r) = self.refine(h0, best_cost) else {
+            let Some(r) = self.refine(h0, best_cost)? else {
                 continue;
             };
             if r.cost < best_cost {
@@ -596,7 +599,10 @@ impl ContourRegistration {
                 // prior far off can slide into a degenerate homography that folds the
                 // desired contour onto a piece of the current one (a small point-to-curve
                 // residual): such a candidate is dropped
-                if let Some(r) = self.refine(h0, f64::INFINITY).filter(|r| self.covers(&r.h)) {
+                if let Some(r) = self
+                    .refine(h0, f64::INFINITY)?
+                    .filter(|r| self.covers(&r.h))
+                {
                     if r.cost < best_cost {
                         best_cost = r.cost;
                         self.best_nearest.copy_from_slice(&self.nearest);
@@ -839,12 +845,37 @@ impl ContourRegistration {
     /// Gauss–Newton with Levenberg–Marquardt damping from `h` on the point-to-curve
     /// residual; abandons the candidate when it stays far above `best_cost`. Leaves
     /// the nearest segments of the accepted parameters in `self.nearest`.
-    fn refine(&mut self, mut h: [f64; 8], best_cost: f64) -> Option<Refined> {
+    fn refine(
+        &mut self,
+        h: [f64; 8],
+        best_cost: f64,
+    ) -> Result<Option<Refined>, crate::interrupt::Interrupted> {
+        let mut stopped = false;
+        let out = self.refine_polled(h, best_cost, &mut stopped);
+        if stopped {
+            Err(crate::interrupt::Interrupted)
+        } else {
+            Ok(out)
+        }
+    }
+
+    /// [`refine`](Self::refine), polling [`crate::interrupt`] every iteration (`stopped`
+    /// set and `None` when it says stop).
+    fn refine_polled(
+        &mut self,
+        mut h: [f64; 8],
+        best_cost: f64,
+        stopped: &mut bool,
+    ) -> Option<Refined> {
         let mut mu: f64 = 1e-4;
         let mut accepted: Option<(Pass, [f64; 8])> = None;
         let mut iterations = 0;
         let mut last_accepted = false;
         for it in 0..=self.options.max_iterations {
+            if crate::interrupt::poll().is_err() {
+                *stopped = true;
+                return None;
+            }
             // a wide nearest-segment search on the first pass only
             let window = if it == 0 { SEARCH_WINDOW } else { TRACK_WINDOW };
             let now = self.pass(&h, window, true);
@@ -963,6 +994,7 @@ impl RegistrationError {
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
             Self::Memory(e) => e.parameter(),
+            Self::Interrupted(e) => e.parameter(),
             Self::Contour(e) => e.parameter(),
             Self::Shift(e) => e.parameter(),
             Self::Geometry(e) => e.parameter(),

@@ -56,6 +56,9 @@ pub enum RotationError {
     /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
     #[error(transparent)]
     Memory(#[from] crate::memory::AllocError),
+    /// The call was interrupted ([`crate::interrupt`]; Python's `KeyboardInterrupt`).
+    #[error(transparent)]
+    Interrupted(#[from] crate::interrupt::Interrupted),
     /// An invalid contour.
     #[error(transparent)]
     Contour(#[from] ContourError),
@@ -349,6 +352,7 @@ impl RotationEstimator {
         }
         let mut iterations = 0;
         'outer: for _ in 0..opts.max_iterations {
+            crate::interrupt::poll()?;
             iterations += 1;
             self.spectra(current, &so3_exp(&theta))?;
             let jl = crate::geometry::left_jacobian(&theta);
@@ -612,6 +616,7 @@ impl RotationError {
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
             Self::Memory(e) => e.parameter(),
+            Self::Interrupted(e) => e.parameter(),
             Self::Contour(e) => e.parameter(),
             Self::Geometry(e) => e.parameter(),
             Self::UnknownAxes(_) => Some("axes"),

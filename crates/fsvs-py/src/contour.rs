@@ -18,9 +18,7 @@ pub fn fourier_descriptors<'py>(
     points: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
     let p = crate::convert::points(points, "points")?;
-    let d = py
-        .detach(|| descriptors::fourier_descriptors(&p))
-        .py_err()?;
+    let d = crate::interrupt::detach(py, || descriptors::fourier_descriptors(&p))?;
     Ok(PyArray1::from_vec(py, d))
 }
 
@@ -31,9 +29,7 @@ pub fn inverse_fourier_descriptors<'py>(
     descriptors: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let d = crate::convert::complex_vector(descriptors, "descriptors")?;
-    let p = py
-        .detach(|| descriptors::inverse_fourier_descriptors(&d))
-        .py_err()?;
+    let p = crate::interrupt::detach(py, || descriptors::inverse_fourier_descriptors(&d))?;
     points_to_py(py, &p)
 }
 
@@ -53,7 +49,7 @@ pub fn resample_contour<'py>(
         ));
     }
     let p = crate::convert::points(points, "points")?;
-    let out = py.detach(|| contour::resample(&p, n)).py_err()?;
+    let out = crate::interrupt::detach(py, || contour::resample(&p, n))?;
     points_to_py(py, &out)
 }
 
@@ -98,8 +94,6 @@ pub fn fractional_shift<'py>(
     delta: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let p = crate::convert::points(points, "points")?;
-    let out = py
-        .detach(|| descriptors::fractional_shift(&p, delta))
-        .py_err()?;
+    let out = crate::interrupt::detach(py, || descriptors::fractional_shift(&p, delta))?;
     points_to_py(py, &out)
 }

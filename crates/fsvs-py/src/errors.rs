@@ -11,6 +11,7 @@ use fsvs_core::contour::ContourError as CoreContourError;
 use fsvs_core::geometry::GeometryError as CoreGeometryError;
 use fsvs_core::image::ImageError as CoreImageError;
 use fsvs_core::interaction::InteractionError as CoreInteractionError;
+use fsvs_core::interrupt::Interrupted as CoreInterrupted;
 use fsvs_core::laws::{LawError as CoreLawError, PathError as CorePathError};
 use fsvs_core::memory::AllocError as CoreAllocError;
 use fsvs_core::moments::MomentError as CoreMomentError;
@@ -18,7 +19,7 @@ use fsvs_core::registration::RegistrationError as CoreRegistrationError;
 use fsvs_core::rotation::RotationError as CoreRotationError;
 use fsvs_core::shift::ShiftError as CoreShiftError;
 use pyo3::create_exception;
-use pyo3::exceptions::{PyMemoryError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::PyTypeInfo;
 
@@ -228,6 +229,7 @@ impl ToPyErr for CoreRotationError {
     fn to_py(&self) -> PyErr {
         match self {
             CoreRotationError::Memory(e) => e.to_py(),
+            CoreRotationError::Interrupted(e) => e.to_py(),
             CoreRotationError::Contour(e) => e.to_py(),
             CoreRotationError::Geometry(e) => e.to_py(),
             other => raise::<RotationError>(other.to_string(), other.parameter()),
@@ -239,6 +241,7 @@ impl ToPyErr for CoreLawError {
     fn to_py(&self) -> PyErr {
         match self {
             CoreLawError::Memory(e) => e.to_py(),
+            CoreLawError::Interrupted(e) => e.to_py(),
             CoreLawError::Contour(e) => e.to_py(),
             CoreLawError::Interaction(e) => e.to_py(),
             CoreLawError::Shift(e) => e.to_py(),
@@ -266,6 +269,7 @@ impl ToPyErr for CoreRegistrationError {
     fn to_py(&self) -> PyErr {
         match self {
             CoreRegistrationError::Memory(e) => e.to_py(),
+            CoreRegistrationError::Interrupted(e) => e.to_py(),
             CoreRegistrationError::Contour(e) => e.to_py(),
             CoreRegistrationError::Shift(e) => e.to_py(),
             CoreRegistrationError::Geometry(e) => e.to_py(),
@@ -279,6 +283,7 @@ impl ToPyErr for CoreImageError {
         let (msg, parameter) = (self.to_string(), self.parameter());
         match self {
             CoreImageError::Memory(e) => e.to_py(),
+            CoreImageError::Interrupted(e) => e.to_py(),
             CoreImageError::Invalid { .. } => raise::<ImageError>(msg, parameter),
             CoreImageError::NoContour(_) => raise::<NoContourError>(msg, parameter),
             CoreImageError::Ambiguous(_) => raise::<AmbiguousContourError>(msg, parameter),
@@ -294,6 +299,14 @@ impl ToPyErr for CoreImageError {
 impl ToPyErr for CoreAllocError {
     fn to_py(&self) -> PyErr {
         raise::<PyMemoryError>(self.to_string(), self.parameter())
+    }
+}
+
+/// An interrupted core call raises what the signal handler raised (normally
+/// `KeyboardInterrupt`; see `crate::interrupt`).
+impl ToPyErr for CoreInterrupted {
+    fn to_py(&self) -> PyErr {
+        crate::interrupt::take().unwrap_or_else(|| PyKeyboardInterrupt::new_err(()))
     }
 }
 

@@ -7,7 +7,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArray
 use pyo3::prelude::*;
 
 use crate::convert::points_to_py;
-use crate::errors::{ImageError, MapPyErr};
+use crate::errors::ImageError;
 
 thread_local! {
     /// One extractor per thread: its histograms, buffers and FFT plans are reused
@@ -32,14 +32,13 @@ fn run<T: Sample + numpy::Element>(
             copy.as_slice().unwrap_or(&[])
         }
     };
-    py.detach(|| {
+    crate::interrupt::detach(py, || {
         let image = ImageView::contiguous(data, w, h)?;
         EXTRACTOR.with(|e| match e.try_borrow_mut() {
             Ok(mut extractor) => extractor.extract(image, options),
             Err(_) => ContourExtractor::new().extract(image, options),
         })
     })
-    .py_err()
 }
 
 fn parse_polarity(value: &str) -> PyResult<Polarity> {

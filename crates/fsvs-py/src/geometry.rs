@@ -96,7 +96,7 @@ pub fn project_points<'py>(
 ) -> PyResult<Projection<'py>> {
     let m = matrix4(cMo, "cMo")?;
     let p = points3(points, "points")?;
-    let (xy, z) = py.detach(|| core::project_points(&m, &p)).py_err()?;
+    let (xy, z) = crate::interrupt::detach(py, || core::project_points(&m, &p))?;
     Ok((
         points_to_py(py, &xy)?,
         crate::convert::owned_vec_to_py(py, z),
@@ -128,6 +128,6 @@ pub fn estimate_homography<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
-    let h = py.detach(|| core::estimate_homography(&c, &d)).py_err()?;
+    let h = crate::interrupt::detach(py, || core::estimate_homography(&c, &d))?;
     matrix_to_py(py, &h)
 }

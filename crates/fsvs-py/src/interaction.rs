@@ -5,7 +5,6 @@ use numpy::PyArray2;
 use pyo3::prelude::*;
 
 use crate::convert::{depths, matrix_to_py};
-use crate::errors::MapPyErr;
 
 /// The stacked point interaction matrix ``L`` ``(2N, 6)``, rows ``x0, y0, x1, y1, ...``:
 ///
@@ -21,7 +20,7 @@ pub fn interaction_matrix<'py>(
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let p = crate::convert::points(points, "points")?;
     let z = depths(depth, "depth")?;
-    let l = py.detach(|| core::interaction_matrix(&p, &z)).py_err()?;
+    let l = crate::interrupt::detach(py, || core::interaction_matrix(&p, &z))?;
     matrix_to_py(py, &l)
 }
 
@@ -34,6 +33,6 @@ pub fn pseudo_inverse<'py>(
     rcond: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let m = crate::convert::matrix(matrix, "matrix")?;
-    let p = py.detach(|| core::pseudo_inverse(&m, rcond)).py_err()?;
+    let p = crate::interrupt::detach(py, || core::pseudo_inverse(&m, rcond))?;
     matrix_to_py(py, &p)
 }

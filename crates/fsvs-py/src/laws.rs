@@ -90,7 +90,7 @@ law_pymethods! {
         let mask = crate::convert::dof_list(dof)?;
         let opts = servo_options(gain, adaptive_gain, mode, mask, rcond);
         Ok(Self {
-            inner: crate::servo::Shared::new(py.detach(|| core::Ibvs::new(&d, z, opts)).py_err()?),
+            inner: crate::servo::Shared::new(crate::interrupt::detach(py, || core::Ibvs::new(&d, z, opts))?),
             ctor,
         })
     }
@@ -154,7 +154,7 @@ law_pymethods! {
             weights: w,
         };
         Ok(Self {
-            inner: crate::servo::Shared::new(py.detach(|| core::FourierIbvs::new(&d, z, opts)).py_err()?),
+            inner: crate::servo::Shared::new(crate::interrupt::detach(py, || core::FourierIbvs::new(&d, z, opts))?),
             ctor,
         })
     }
@@ -225,7 +225,7 @@ law_pymethods! {
             subsample,
         };
         Ok(Self {
-            inner: crate::servo::Shared::new(py.detach(|| core::CorrespondenceFreeIbvs::new(&d, z, opts)).py_err()?),
+            inner: crate::servo::Shared::new(crate::interrupt::detach(py, || core::CorrespondenceFreeIbvs::new(&d, z, opts))?),
             ctor,
         })
     }

@@ -19,6 +19,7 @@ mod extract;
 mod gain;
 mod geometry;
 mod interaction;
+mod interrupt;
 mod laws;
 mod moments;
 mod normal;

@@ -59,7 +59,7 @@ pub fn polygon_moments<'py>(
     order: usize,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let p = crate::convert::points(points, "points")?;
-    let m = py.detach(|| cm::polygon_moments(&p, order)).py_err()?;
+    let m = crate::interrupt::detach(py, || cm::polygon_moments(&p, order))?;
     let w = order + 1;
     let rows: Vec<Vec<f64>> = (0..w).map(|i| m[i * w..(i + 1) * w].to_vec()).collect();
     PyArray2::from_vec2(py, &rows).map_err(|e| MomentError::new_err(e.to_string()))
@@ -103,18 +103,16 @@ pub fn moment_features<'py>(
     let pair = invariant_pair(invariants)?;
     let alpha_frequency =
         crate::convert::opt_count(alpha_frequency, "alpha_frequency", MomentError::new_err)?;
-    let f = py
-        .detach(|| {
-            let (pair, freq) = match (pair, alpha_frequency) {
-                (Some(given), Some(freq)) => (given, freq),
-                (given, freq) => {
-                    let (default_pair, default_freq) = cm::default_features(&p)?;
-                    (given.unwrap_or(default_pair), freq.unwrap_or(default_freq))
-                }
-            };
-            cm::moment_features(&p, &pl, desired_area, depth, pair, freq)
-        })
-        .py_err()?;
+    let f = crate::interrupt::detach(py, || {
+        let (pair, freq) = match (pair, alpha_frequency) {
+            (Some(given), Some(freq)) => (given, freq),
+            (given, freq) => {
+                let (default_pair, default_freq) = cm::default_features(&p)?;
+                (given.unwrap_or(default_pair), freq.unwrap_or(default_freq))
+            }
+        };
+        cm::moment_features(&p, &pl, desired_area, depth, pair, freq)
+    })?;
     Ok((
         vec_to_py(py, &f.values),
         matrix_to_py(py, &f.interaction)?,
@@ -175,7 +173,7 @@ law_pymethods! {
             invariants: pair,
         };
         Ok(Self {
-            inner: crate::servo::Shared::new(py.detach(|| core::MomentsServo::new(&d, depth, opts)).py_err()?),
+            inner: crate::servo::Shared::new(crate::interrupt::detach(py, || core::MomentsServo::new(&d, depth, opts))?),
             ctor,
         })
     }

@@ -68,7 +68,7 @@ law_pymethods! {
             shift_method: m,
         };
         Ok(Self {
-            inner: crate::servo::Shared::new(py.detach(|| core::NormalContourIbvs::new(&d, z, opts)).py_err()?),
+            inner: crate::servo::Shared::new(crate::interrupt::detach(py, || core::NormalContourIbvs::new(&d, z, opts))?),
             ctor,
         })
     }

@@ -80,7 +80,7 @@ law_pymethods! {
             weight_bounds,
             correspondence: crate::convert::correspondence(correspondence, None)?,
         };
-        let mut inner = py.detach(|| core::PathFollowingServo::new(&d, z, &w, opts)).py_err()?;
+        let mut inner = crate::interrupt::detach(py, || core::PathFollowingServo::new(&d, z, &w, opts))?;
         if let Some(m) = model {
             inner
                 .set_registration_model(&points(m, "model")?)

@@ -221,9 +221,7 @@ impl ContourRegistration {
     ) -> PyResult<Self> {
         let d = points(desired, "desired")?;
         let opts = options(candidates, max_iterations, tolerance, tie_tolerance)?;
-        let inner = py
-            .detach(|| core::ContourRegistration::new(&d, opts))
-            .py_err()?;
+        let inner = crate::interrupt::detach(py, || core::ContourRegistration::new(&d, opts))?;
         Ok(Self {
             inner: crate::servo::Shared::new(inner),
         })
@@ -245,9 +243,7 @@ impl ContourRegistration {
         let c = points(current, "current")?;
         let prior = prior.map(|p| matrix3(p, "prior")).transpose()?;
         let inner = &self.inner;
-        let r = py
-            .detach(|| inner.lock().register_near(&c, prior.as_ref()))
-            .py_err()?;
+        let r = crate::interrupt::detach(py, || inner.lock().register_near(&c, prior.as_ref()))?;
         Ok(Registration::from_core(&r))
     }
 
@@ -263,9 +259,8 @@ impl ContourRegistration {
         let c = points(current, "current")?;
         let (n, d) = plane(desired_plane)?;
         let inner = &self.inner;
-        let (m, _) = py
-            .detach(|| core::contour_pose(&mut inner.lock(), &c, &n, d))
-            .py_err()?;
+        let (m, _) =
+            crate::interrupt::detach(py, || core::contour_pose(&mut inner.lock(), &c, &n, d))?;
         matrix_to_py(py, &m)
     }
 
@@ -304,9 +299,7 @@ pub fn register_contours(
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
     let opts = options(candidates, max_iterations, tolerance, tie_tolerance)?;
-    let r = py
-        .detach(|| core::register_contours(&c, &d, opts))
-        .py_err()?;
+    let r = crate::interrupt::detach(py, || core::register_contours(&c, &d, opts))?;
     Ok(Registration::from_core(&r))
 }
 
@@ -332,12 +325,10 @@ pub fn contour_pose<'py>(
     let d = points(desired, "desired")?;
     let (n, dist) = plane(desired_plane)?;
     let opts = options(candidates, max_iterations, tolerance, tie_tolerance)?;
-    let (m, _) = py
-        .detach(|| {
-            let mut reg = core::ContourRegistration::new(&d, opts)?;
-            core::contour_pose(&mut reg, &c, &n, dist)
-        })
-        .py_err()?;
+    let (m, _) = crate::interrupt::detach(py, || {
+        let mut reg = core::ContourRegistration::new(&d, opts)?;
+        core::contour_pose(&mut reg, &c, &n, dist)
+    })?;
     matrix_to_py(py, &m)
 }
 

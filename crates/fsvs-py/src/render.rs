@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 
 use crate::camera::CameraIntrinsics;
 use crate::convert::{count, points, points_to_py, weights};
-use crate::errors::{MapPyErr, RenderError};
+use crate::errors::RenderError;
 
 thread_local! {
     /// One renderer per thread: its coverage and blur buffers are reused from call
@@ -104,19 +104,17 @@ pub fn render_polygons<'py>(
         }
         (_, false) => None,
     };
-    let pixels = py
-        .detach(|| {
-            let refs: Vec<&[Point2]> = polys.iter().map(Vec::as_slice).collect();
-            let noise = draws.as_deref().map(|d| Noise {
-                draws: d,
-                sigma: noise,
-            });
-            RENDERER.with(|r| match r.try_borrow_mut() {
-                Ok(mut renderer) => renderer.render_image(&refs, w, h, &options, noise),
-                Err(_) => Renderer::new().render_image(&refs, w, h, &options, noise),
-            })
+    let pixels = crate::interrupt::detach(py, || {
+        let refs: Vec<&[Point2]> = polys.iter().map(Vec::as_slice).collect();
+        let noise = draws.as_deref().map(|d| Noise {
+            draws: d,
+            sigma: noise,
+        });
+        RENDERER.with(|r| match r.try_borrow_mut() {
+            Ok(mut renderer) => renderer.render_image(&refs, w, h, &options, noise),
+            Err(_) => Renderer::new().render_image(&refs, w, h, &options, noise),
         })
-        .py_err()?;
+    })?;
     PyArray1::from_vec(py, pixels).reshape([h, w])
 }
 
@@ -138,11 +136,9 @@ pub fn distorted_pixels<'py>(
     let coefficients = weights(coefficients, "coefficients")
         .map_err(|e| RenderError::new_err(e.value(py).to_string()))?;
     let camera = intrinsics.get().inner;
-    let out = py
-        .detach(|| {
-            let model = Distortion::new(&coefficients)?;
-            core_distorted_pixels(&pts, &camera, &model, max_step)
-        })
-        .py_err()?;
+    let out = crate::interrupt::detach(py, || {
+        let model = Distortion::new(&coefficients)?;
+        core_distorted_pixels(&pts, &camera, &model, max_step)
+    })?;
     points_to_py(py, &out)
 }

@@ -184,9 +184,7 @@ pub fn estimate_rotation(
         initial,
         record_history: true,
     };
-    let inner = py
-        .detach(|| core::estimate_rotation(&c, &d, &opts))
-        .py_err()?;
+    let inner = crate::interrupt::detach(py, || core::estimate_rotation(&c, &d, &opts))?;
     Ok(RotationEstimate { inner })
 }
 

@@ -9,10 +9,10 @@ use fsvs_core::Twist;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use std::sync::{Mutex, MutexGuard, PoisonError};
+use std::sync::{Mutex, MutexGuard, TryLockError};
 
 use crate::convert::{depths, vec_to_py};
-use crate::errors::{MapPyErr, ToPyErr};
+use crate::errors::ToPyErr;
 
 /// Optional current depths (`depth=` of `velocity`).
 pub(crate) fn opt_depth(d: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Depths>> {
@@ -24,7 +24,7 @@ pub(crate) fn twist<'py, E: ToPyErr + Send>(
     py: Python<'py>,
     call: impl FnOnce() -> Result<Twist, E> + Send,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let v = py.detach(call).py_err()?;
+    let v = crate::interrupt::detach(py, call)?;
     Ok(vec_to_py(py, &v))
 }
 
@@ -184,9 +184,10 @@ macro_rules! law_pymethods {
 pub(crate) use law_pymethods;
 
 /// A law's core object behind a mutex: one law shared by Python threads runs
-/// its calls one at a time. A call locks inside ``py.detach`` (a thread waiting
-/// for the lock does not hold the GIL); getters lock briefly with the GIL held,
-/// which cannot deadlock since the detached work never needs the GIL.
+/// its calls one at a time. A call locks inside ``py.detach``; getters lock with
+/// the GIL held. The detached work takes the GIL briefly to run the signal
+/// handlers (`crate::interrupt`), so no thread may wait for the lock holding the
+/// GIL: a thread that finds the lock taken waits with the GIL released.
 pub(crate) struct Shared<T>(Mutex<T>);
 
 impl<T: Send> Shared<T> {
@@ -196,7 +197,19 @@ impl<T: Send> Shared<T> {
 
     /// The core object (a panic of an earlier call does not poison it for good).
     pub(crate) fn lock(&self) -> MutexGuard<'_, T> {
-        self.0.lock().unwrap_or_else(PoisonError::into_inner)
+        loop {
+            match self.0.try_lock() {
+                Ok(guard) => return guard,
+                Err(TryLockError::Poisoned(p)) => return p.into_inner(),
+                Err(TryLockError::WouldBlock) => {
+                    // wait a little without the GIL (taken first if this thread runs
+                    // detached: a short wait for it, never while holding the lock)
+                    Python::attach(|py| {
+                        py.detach(|| std::thread::sleep(std::time::Duration::from_micros(200)))
+                    });
+                }
+            }
+        }
     }
 }
 

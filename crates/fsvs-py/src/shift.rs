@@ -128,9 +128,9 @@ pub fn estimate_shift(
     let m: ShiftMethod = method.parse().py_err()?;
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
-    let e = py
-        .detach(|| core::estimate_shift(&c, &d, m, refine, tie_tolerance))
-        .py_err()?;
+    let e = crate::interrupt::detach(py, || {
+        core::estimate_shift(&c, &d, m, refine, tie_tolerance)
+    })?;
     Ok(ShiftEstimate::from_core(e, m))
 }
 
@@ -147,6 +147,6 @@ pub fn shift_scores<'py>(
     let m: ShiftMethod = method.parse().py_err()?;
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
-    let q = py.detach(|| core::shift_scores(&c, &d, m)).py_err()?;
+    let q = crate::interrupt::detach(py, || core::shift_scores(&c, &d, m))?;
     Ok(crate::convert::owned_vec_to_py(py, q))
 }

@@ -78,7 +78,7 @@ law_pymethods! {
             correspondence: sm,
             frequencies,
         };
-        let mut inner = py.detach(|| core::StraightLineServo::new(&d, z, opts)).py_err()?;
+        let mut inner = crate::interrupt::detach(py, || core::StraightLineServo::new(&d, z, opts))?;
         if let Some(m) = model {
             inner
                 .set_registration_model(&points(m, "model")?)

@@ -859,16 +859,18 @@ impl ContourExtractor {
             let kernel = gaussian_kernel(options.smooth_sigma, "smooth_sigma")?;
             // every sample is written by the blur: no need to clear
             smoothed.resize(w * h, 0.0);
-            blur_region(
+            match blur_region(
                 image,
                 &kernel,
                 [0, 0, w, h],
                 &mut self.scratch,
                 &mut smoothed,
-            );
-            match ImageView::contiguous(&smoothed, w, h) {
-                Ok(view) => self.extract_work(Field { view, w, h }, options),
-                Err(e) => Err(e),
+            ) {
+                Err(e) => Err(e.into()),
+                Ok(()) => match ImageView::contiguous(&smoothed, w, h) {
+                    Ok(view) => self.extract_work(Field { view, w, h }, options),
+                    Err(e) => Err(e),
+                },
             }
         } else {
             self.extract_work(Field { view: image, w, h }, options)

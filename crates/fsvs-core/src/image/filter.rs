@@ -5,6 +5,7 @@
 //! to a sum of 1. Borders replicate the edge samples (`BORDER_REPLICATE`).
 
 use super::{ImageError, ImageView, Sample};
+use crate::interrupt::Interrupted;
 
 /// Largest accepted blur, pixels: beyond it a kernel of 8000 taps is mostly border.
 pub const MAX_SIGMA: f64 = 1000.0;
@@ -43,11 +44,11 @@ pub fn blur_region<T: Sample>(
     rect: [usize; 4],
     scratch: &mut Vec<f32>,
     dst: &mut [f32],
-) {
+) -> Result<(), Interrupted> {
     let [x0, y0, x1, y1] = rect;
     let (w, h) = (src.width(), src.height());
     if x1 <= x0 || y1 <= y0 || dst.len() < w * h {
-        return;
+        return Ok(());
     }
     let r = kernel.len() / 2;
     // Horizontal pass over the rows that the vertical pass reads: each row copied
@@ -60,6 +61,8 @@ pub fn blur_region<T: Sample>(
     scratch.resize(cw * (ry1 - ry0) + cw + 2 * r, 0.0);
     let (rows, pad) = scratch.split_at_mut(cw * (ry1 - ry0));
     for (k, y) in (ry0..ry1).enumerate() {
+        // a row costs `cw × taps`: up to seconds in all for a wide blur of a large image
+        crate::interrupt::poll()?;
         let row = src.row(y);
         for (i, p) in pad.iter_mut().enumerate() {
             // sample x0 − r + i, replicated at the image border
@@ -77,6 +80,7 @@ pub fn blur_region<T: Sample>(
     let scratch: &[f32] = rows;
     // Vertical pass, rows clamped into ry0..ry1 (= replicated borders).
     for y in y0..y1 {
+        crate::interrupt::poll()?;
         let out = &mut dst[y * w + x0..y * w + x1];
         out.iter_mut().for_each(|v| *v = 0.0);
         for (i, g) in kernel.iter().enumerate() {
@@ -87,6 +91,7 @@ pub fn blur_region<T: Sample>(
             }
         }
     }
+    Ok(())
 }
 
 /// The whole image blurred by a Gaussian of `sigma` pixels (replicated borders),
@@ -100,7 +105,7 @@ pub fn gaussian_blur<T: Sample>(
     let (w, h) = (src.width(), src.height());
     let mut dst = vec![0.0f32; w * h];
     let mut scratch = Vec::new();
-    blur_region(src, &kernel, [0, 0, w, h], &mut scratch, &mut dst);
+    blur_region(src, &kernel, [0, 0, w, h], &mut scratch, &mut dst)?;
     Ok(dst)
 }
 

@@ -29,6 +29,9 @@ pub enum ImageError {
     /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
     #[error(transparent)]
     Memory(#[from] crate::memory::AllocError),
+    /// The call was interrupted ([`crate::interrupt`]; Python's `KeyboardInterrupt`).
+    #[error(transparent)]
+    Interrupted(#[from] crate::interrupt::Interrupted),
     /// The image (or an option) is malformed: size, stride, non-finite samples.
     #[error("{name}: {reason}")]
     Invalid {
@@ -231,6 +234,7 @@ impl ImageError {
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
             Self::Memory(e) => e.parameter(),
+            Self::Interrupted(e) => e.parameter(),
             Self::Invalid { name, .. } | Self::Render { name, .. } => Some(name),
             Self::NoContour(_) | Self::Ambiguous(_) | Self::BorderContact(_) => None,
         }

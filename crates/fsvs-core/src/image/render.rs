@@ -232,7 +232,7 @@ impl Renderer {
             self.blurred.clear();
             self.blurred.resize(n, bg);
             let view = ImageView::contiguous(&field, width, height)?;
-            blur_region(view, &kernel, rect, &mut self.scratch, &mut self.blurred);
+            blur_region(view, &kernel, rect, &mut self.scratch, &mut self.blurred)?;
             std::mem::swap(&mut field, &mut self.blurred);
             active = Some(rect);
             blurred = true;

@@ -62,6 +62,9 @@ pub enum LawError {
     /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
     #[error(transparent)]
     Memory(#[from] crate::memory::AllocError),
+    /// The call was interrupted ([`crate::interrupt`]; Python's `KeyboardInterrupt`).
+    #[error(transparent)]
+    Interrupted(#[from] crate::interrupt::Interrupted),
     /// Invalid contour.
     #[error(transparent)]
     Contour(#[from] ContourError),
@@ -313,6 +316,7 @@ impl LawError {
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
             Self::Memory(e) => e.parameter(),
+            Self::Interrupted(e) => e.parameter(),
             Self::Contour(e) => e.parameter(),
             Self::Interaction(e) => e.parameter(),
             Self::Shift(e) => e.parameter(),
