@@ -670,23 +670,8 @@ BAD_INPUTS += [
 # (callable, args, expected exception(s), substring, what happens instead).
 # A tuple of exceptions means either class is acceptable once fixed. They run as
 # strict xfails: a fix shows up as XPASS(strict), and the row then moves up into
-# BAD_INPUTS. One group is open:
-#
-# * PYTYPE: a scalar argument of the wrong Python type raises PyO3's TypeError
-#   (or a plain ValueError) from argument extraction, not an FsvsError that names
-#   the argument. Known open item of the bindings.
-_NC_DEPTH_BUG = (
-    nc_velocity,
-    (C, _DEPTH_28),
-    InteractionError,
-    "depth",
-    "open (normal-contour law): NormalContourIBVS.velocity: 28 per-point depths for a "
-    "current of 32 points raise "
-    "LawError 'current has 28 points but desired has 32: per-point depths cannot "
-    "follow a resampling' (the count is the depths', not the current's; "
-    "CorrespondenceFreeIBVS raises InteractionError 'depth has 28 entries but there "
-    "are 32 points')",
-)
+# BAD_INPUTS. None is open now (the PYTYPE group and the normal-contour depth count
+# were fixed for issue 17; see WRONG_TYPES).
 # Registration and pose without correspondences.
 PLANE = [0.0, 0.0, 1.0, 1.0]
 
@@ -843,87 +828,44 @@ BAD_INPUTS += [
     (cf_velocity, (COLLINEAR,), ContourError, "current"),
 ]
 
-PYTYPE = "open (bindings, argument extraction): "
-KNOWN_BUGS: list = [
-    *([] if NCIBVS is None else [_NC_DEPTH_BUG]),
-    (
-        F.fractional_shift,
-        (D, None),
-        ContourError,
-        "delta",
-        PYTYPE + "TypeError: must be real number, not NoneType",
-    ),
-    (
-        F.estimate_shift,
-        (C, D, None),
-        ShiftError,
-        "method",
-        PYTYPE + "TypeError: 'None' is not an instance of 'str'",
-    ),
-    (
-        F.shift_scores,
-        (C, D, None),
-        ShiftError,
-        "method",
-        PYTYPE + "TypeError: 'None' is not an instance of 'str'",
-    ),
-    (
-        kw(F.estimate_shift, refine="yes"),
-        (C, D),
-        ShiftError,
-        "refine",
-        PYTYPE + "TypeError: 'str' object is not an instance of 'bool'",
-    ),
-    (
-        kw(F.estimate_rotation, axes=None),
-        (C, D),
-        RotationError,
-        "axes",
-        PYTYPE + "TypeError: 'None' is not an instance of 'str'",
-    ),
-    (
-        kw(IBVS, gain=None),
-        (D, 1.0),
-        LawError,
-        "gain",
-        PYTYPE + "TypeError: must be real number, not NoneType",
-    ),
-    (
-        kw(IBVS, gain="0.5"),
-        (D, 1.0),
-        LawError,
-        "gain",
-        PYTYPE + "TypeError: must be real number, not str",
-    ),
-    (
-        kw(CFIBVS, subsample=None),
-        (D, 1.0),
-        LawError,
-        "subsample",
-        PYTYPE + "TypeError: 'None' is not an instance of 'bool'",
-    ),
-    (
-        kw(PFS, weight_bounds=(0.0, 1.0, 2.0)),
-        (D, 1.0, WAYPOINTS),
-        PathError,
-        "weight_bounds",
-        PYTYPE + "builtins.ValueError: expected tuple of length 2, but got tuple of length 3",
-    ),
-    (
-        kw(PFS, weight_bounds="ab"),
-        (D, 1.0, WAYPOINTS),
-        PathError,
-        "weight_bounds",
-        PYTYPE + "TypeError: 'str' object is not an instance of 'tuple'",
-    ),
-    (
-        F.CameraIntrinsics,
-        ("800", 800.0, 320.0, 240.0),
-        CameraError,
-        "fx",
-        PYTYPE + "TypeError: must be real number, not str",
-    ),
+# Resolved PYTYPE rows (issue 17). A scalar argument of the wrong Python *type*
+# (``gain=None``, ``method=None``, ``refine="yes"``, a bool among a plane's numbers)
+# is a ``TypeError`` whose message starts with the argument's name (and whose
+# ``parameter`` attribute is it): the Python norm for a wrong type (``float(None)``,
+# ``math.sqrt("x")``), what ``gain=True`` already raised, and not something a caller
+# that catches ``ValueError`` (``FsvsError``) to handle bad *data* should swallow.
+# A value of the right type that is wrong (a 3-tuple of weight bounds) stays an
+# ``FsvsError``. The reasoning is in docs/reliability.md, "The Python API (issue 17)".
+WRONG_TYPES: list = [
+    (F.fractional_shift, (D, None), "delta"),
+    (F.estimate_shift, (C, D, None), "method"),
+    (F.shift_scores, (C, D, None), "method"),
+    (kw(F.estimate_shift, refine="yes"), (C, D), "refine"),
+    (kw(F.estimate_rotation, axes=None), (C, D), "axes"),
+    (kw(F.estimate_rotation, model=1), (C, D), "model"),
+    (kw(IBVS, gain=None), (D, 1.0), "gain"),
+    (kw(IBVS, gain="0.5"), (D, 1.0), "gain"),
+    (kw(IBVS, interaction=None), (D, 1.0), "interaction"),
+    (kw(CFIBVS, subsample=None), (D, 1.0), "subsample"),
+    (kw(CFIBVS, shift_method=3), (D, 1.0), "shift_method"),
+    (kw(PFS, weight_bounds="ab"), (D, 1.0, WAYPOINTS), "weight_bounds"),
+    (kw(PFS, correspondence=1), (D, 1.0, WAYPOINTS), "correspondence"),
+    (F.CameraIntrinsics, ("800", 800.0, 320.0, 240.0), "fx"),
+    (F.CameraIntrinsics, (True, 800.0, 320.0, 240.0), "fx"),
+    (F.CameraIntrinsics, (800.0, 800.0, 320.0, False), "cy"),
+    (kw(F.PBVS, plane=([0.0, 0.0, True], 1.0)), (), "plane normal"),
+    (kw(F.PBVS, plane=([0.0, 0.0, 1.0], True)), (), "plane"),
+    (kw(F.PBVS, plane=(np.array([False, False, True]), 1.0)), (), "plane normal"),
+    (kw(F.PBVS, plane="ab"), (), "plane"),
+    (kw(F.MomentsServo, desired_plane=(True, 0.0, 1.0)), (D, 1.0), "desired_plane"),
 ]
+
+BAD_INPUTS += [
+    *([] if NCIBVS is None else [(nc_velocity, (C, _DEPTH_28), InteractionError, "depth")]),
+    (kw(PFS, weight_bounds=(0.0, 1.0, 2.0)), (D, 1.0, WAYPOINTS), PathError, "weight_bounds"),
+]
+
+KNOWN_BUGS: list = []
 
 
 def _describe(f) -> str:
@@ -965,6 +907,15 @@ def _check(f, args, exc, substring):
 @pytest.mark.parametrize(("f", "args", "exc", "substring"), BAD_INPUTS, ids=_ids(BAD_INPUTS))
 def test_bad_input_raises_the_documented_error(f, args, exc, substring):
     _check(f, args, exc, substring)
+
+
+@pytest.mark.parametrize(("f", "args", "name"), WRONG_TYPES, ids=_ids(WRONG_TYPES))
+def test_a_wrong_type_is_a_type_error_naming_the_argument(f, args, name):
+    with pytest.raises(TypeError) as info:
+        f(*args)
+    assert type(info.value) is TypeError, type(info.value)
+    assert str(info.value).startswith(f"{name}: "), str(info.value)
+    assert getattr(info.value, "parameter", None) == name
 
 
 @pytest.mark.parametrize(

@@ -1,7 +1,8 @@
 """Print the Markdown table of bad inputs in docs/reliability.md.
 
 The rows are the tables of ``tests/test_errors.py`` (``BAD_INPUTS``: must raise the
-documented error; ``KNOWN_BUGS``: still open, run as strict xfails;
+documented error; ``WRONG_TYPES``: a TypeError naming the argument; ``KNOWN_BUGS``:
+still open, run as strict xfails;
 ``EXTREME_VELOCITY_CALLS``: extreme but valid inputs, a finite velocity or an
 error). Every call is made here against the installed ``fsvs`` and the table shows
 what it raises now, so the page stays true to the build.
@@ -130,6 +131,7 @@ def rows(module: ModuleType) -> list[tuple[str, ...]]:
     out = []
     tables = [
         ("must raise", module.BAD_INPUTS),
+        ("wrong type", [(f, a, TypeError, name) for f, a, name in module.WRONG_TYPES]),
         ("open", [r[:4] for r in module.KNOWN_BUGS]),
         ("extreme", [(f, a, None, None) for f, a in module.EXTREME_VELOCITY_CALLS]),
     ]
@@ -158,7 +160,8 @@ def markdown(module: ModuleType) -> str:
     failing = sum(1 for r in table if r[6] in ("FAILS", "FIXED"))
     lines = [
         f"{len(table)} inputs: {counts.get('must raise', 0)} that must raise the documented "
-        f"error, {counts.get('open', 0)} still open (strict xfails), "
+        f"error, {counts.get('wrong type', 0)} of a wrong type (a TypeError naming the "
+        f"argument), {counts.get('open', 0)} still open (strict xfails), "
         f"{counts.get('extreme', 0)} extreme but valid inputs of the laws "
         f"(a finite velocity or an error). Out of line with the tests now: {failing}.",
         "",

@@ -26,7 +26,12 @@ pub struct CameraIntrinsics {
 #[pymethods]
 impl CameraIntrinsics {
     #[new]
-    fn new(fx: f64, fy: f64, cx: f64, cy: f64) -> PyResult<Self> {
+    fn new(
+        #[pyo3(from_py_with = crate::convert::arg::fx)] fx: f64,
+        #[pyo3(from_py_with = crate::convert::arg::fy)] fy: f64,
+        #[pyo3(from_py_with = crate::convert::arg::cx)] cx: f64,
+        #[pyo3(from_py_with = crate::convert::arg::cy)] cy: f64,
+    ) -> PyResult<Self> {
         Ok(Self {
             inner: Core::new(fx, fy, cx, cy).py_err()?,
         })

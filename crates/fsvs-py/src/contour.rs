@@ -91,7 +91,7 @@ pub fn orient_contour<'py>(
 pub fn fractional_shift<'py>(
     py: Python<'py>,
     points: &Bound<'py, PyAny>,
-    delta: f64,
+    #[pyo3(from_py_with = crate::convert::arg::delta)] delta: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let p = crate::convert::points(points, "points")?;
     let out = crate::interrupt::detach(py, || descriptors::fractional_shift(&p, delta))?;

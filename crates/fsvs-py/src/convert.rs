@@ -171,6 +171,7 @@ pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &'static str) -> PyR
     crate::errors::tag(
         name,
         (|| -> PyResult<[f64; N]> {
+            reject_bools(obj, name)?;
             let (shape, data) = as_f64(obj, name, &format!("({N},)"), geometry_err)?;
             if shape.as_slice() != [N] {
                 return Err(GeometryError::new_err(format!(
@@ -491,12 +492,91 @@ pub fn named_number(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     number(obj).map_err(|e| {
         Python::attach(|py| {
             if e.is_instance_of::<pyo3::exceptions::PyTypeError>(py) {
-                pyo3::exceptions::PyTypeError::new_err(format!("{name}: {}", e.value(py)))
+                crate::errors::with_parameter(
+                    pyo3::exceptions::PyTypeError::new_err(format!("{name}: {}", e.value(py))),
+                    Some(name),
+                )
             } else {
                 e
             }
         })
     })
+}
+
+/// A `TypeError` naming the argument: ``"{name}: expected {what}, got {obj!r}"``.
+pub fn type_error(name: &str, what: &str, obj: &Bound<'_, PyAny>) -> PyErr {
+    crate::errors::with_parameter(
+        pyo3::exceptions::PyTypeError::new_err(format!(
+            "{name}: expected {what}, got {}",
+            describe(obj)
+        )),
+        Some(name),
+    )
+}
+
+/// A string argument (a name such as ``method="affine"``): anything else is a
+/// `TypeError` naming the argument.
+pub fn named_str(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<String> {
+    obj.extract::<String>()
+        .map_err(|_| type_error(name, "a string", obj))
+}
+
+/// A bool argument (``True``/``False``, or a numpy bool): anything else is a
+/// `TypeError` naming the argument.
+pub fn named_bool(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<bool> {
+    obj.extract::<bool>()
+        .map_err(|_| type_error(name, "True or False", obj))
+}
+
+/// A `TypeError` naming `name` if `obj` is a bool, or a list, tuple or numpy array
+/// that holds one (numpy would read ``[0, 0, True]`` as numbers; a bool is not a
+/// coordinate, a normal or a distance).
+pub fn reject_bools(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<()> {
+    let has_bool = if obj.is_instance_of::<PyBool>() {
+        true
+    } else if let Ok(seq) = obj.cast::<pyo3::types::PyList>() {
+        seq.iter().any(|v| v.is_instance_of::<PyBool>())
+    } else if let Ok(seq) = obj.cast::<pyo3::types::PyTuple>() {
+        seq.iter().any(|v| v.is_instance_of::<PyBool>())
+    } else if let Ok(arr) = obj.cast::<numpy::PyUntypedArray>() {
+        numpy::PyArrayDescrMethods::is_equiv_to(&arr.dtype(), &numpy::dtype::<bool>(obj.py()))
+    } else {
+        false
+    };
+    if has_bool {
+        return Err(type_error(name, "numbers, not bools", obj));
+    }
+    Ok(())
+}
+
+/// `N` real numbers given as a tuple or list (``(a, b, c)``): a wrong type is a
+/// `TypeError`, a wrong count an `err` (a `ValueError` subclass), both naming `name`.
+pub fn number_tuple<const N: usize>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    err: fn(String) -> PyErr,
+) -> PyResult<[f64; N]> {
+    let items: Vec<Bound<'_, PyAny>> = if let Ok(t) = obj.cast::<pyo3::types::PyTuple>() {
+        t.iter().collect()
+    } else if let Ok(l) = obj.cast::<pyo3::types::PyList>() {
+        l.iter().collect()
+    } else {
+        return Err(type_error(name, &format!("a tuple of {N} numbers"), obj));
+    };
+    if items.len() != N {
+        return Err(crate::errors::with_parameter(
+            err(format!(
+                "{name}: expected {N} numbers, got {} values",
+                items.len()
+            )),
+            Some(name),
+        ));
+    }
+    let mut out = [0.0; N];
+    for (o, item) in out.iter_mut().zip(&items) {
+        *o = named_number(item, name)?;
+    }
+    Ok(out)
 }
 
 /// The `#[pyo3(from_py_with = ...)]` extractors of the real-number arguments, one
@@ -526,7 +606,101 @@ pub mod arg {
         )*};
     }
 
+    macro_rules! strings {
+        ($($name:ident),* $(,)?) => {$(
+            #[doc = concat!("The string `", stringify!($name), "`.")]
+            pub fn $name(obj: &Bound<'_, PyAny>) -> PyResult<String> {
+                crate::convert::named_str(obj, stringify!($name))
+            }
+        )*};
+    }
+    macro_rules! bools {
+        ($($name:ident),* $(,)?) => {$(
+            #[doc = concat!("The bool `", stringify!($name), "`.")]
+            pub fn $name(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+                crate::convert::named_bool(obj, stringify!($name))
+            }
+        )*};
+    }
+
+    /// String arguments: anything but a `str` is a `TypeError` naming the argument.
+    pub mod text {
+        use pyo3::prelude::*;
+        strings!(
+            method,
+            axes,
+            model,
+            interaction,
+            shift_method,
+            estimator,
+            polarity
+        );
+        /// Optional strings: `None` stays `None`.
+        pub mod opt {
+            use pyo3::prelude::*;
+            macro_rules! opt_strings {
+                ($($name:ident),* $(,)?) => {$(
+                    #[doc = concat!("The optional string `", stringify!($name), "`.")]
+                    pub fn $name(obj: &Bound<'_, PyAny>) -> PyResult<Option<String>> {
+                        if obj.is_none() {
+                            Ok(None)
+                        } else {
+                            crate::convert::named_str(obj, stringify!($name)).map(Some)
+                        }
+                    }
+                )*};
+            }
+            opt_strings!(correspondence, shift_method);
+        }
+    }
+    /// `weight_bounds`: `None` or a `(low, high)` pair of numbers (another type is a
+    /// `TypeError`, another count a `PathError`, both naming the argument).
+    pub fn weight_bounds(obj: &Bound<'_, PyAny>) -> PyResult<Option<(f64, f64)>> {
+        if obj.is_none() {
+            return Ok(None);
+        }
+        let [lo, hi] = crate::convert::number_tuple::<2>(
+            obj,
+            "weight_bounds",
+            crate::errors::PathError::new_err,
+        )?;
+        Ok(Some((lo, hi)))
+    }
+
+    macro_rules! planes {
+        ($($name:ident),* $(,)?) => {$(
+            #[doc = concat!("`", stringify!($name), "`: `None` or `(A, B, C)` of the plane `1/Z = A·x + B·y + C`.")]
+            pub fn $name(obj: &Bound<'_, PyAny>) -> PyResult<Option<(f64, f64, f64)>> {
+                if obj.is_none() {
+                    return Ok(None);
+                }
+                let [a, b, c] = crate::convert::number_tuple::<3>(
+                    obj,
+                    stringify!($name),
+                    crate::errors::MomentError::new_err,
+                )?;
+                Ok(Some((a, b, c)))
+            }
+        )*};
+    }
+    /// The moment laws' planes.
+    pub mod moment_plane {
+        use pyo3::prelude::*;
+        planes!(plane, desired_plane);
+    }
+
+    /// Bool arguments: anything but a bool is a `TypeError` naming the argument.
+    pub mod flag {
+        use pyo3::prelude::*;
+        bools!(refine, subsample);
+    }
+
     numbers!(
+        delta,
+        fx,
+        fy,
+        cx,
+        cy,
         gain,
         rcond,
         depth,

@@ -87,33 +87,31 @@ type OutlineTuple<'py> = (
 /// Raises ``ImageError`` (bad image or option), ``NoContourError``,
 /// ``AmbiguousContourError`` or ``BorderContactError``.
 #[pyfunction]
-#[pyo3(signature = (image, *, level=None, levels=None, polarity="auto", smooth_sigma=0.0,
-    min_area=20.0, min_contrast=10.0, ambiguity=0.9, method="integral", spacing=Some(0.5),
-    contour_sigma=0.5))]
+#[pyo3(signature = (image, *, level=None, levels=None, polarity = String::from("auto"), smooth_sigma=0.0, min_area=20.0, min_contrast=10.0, ambiguity=0.9, method = String::from("integral"), spacing=Some(0.5), contour_sigma=0.5), text_signature = "(image, *, level=None, levels=None, polarity='auto', smooth_sigma=0.0, min_area=20.0, min_contrast=10.0, ambiguity=0.9, method='integral', spacing=0.5, contour_sigma=0.5)")]
 #[allow(clippy::too_many_arguments)]
 pub fn contour_outline<'py>(
     py: Python<'py>,
     image: &Bound<'py, PyAny>,
     level: Option<f64>,
     levels: Option<(f64, f64)>,
-    polarity: &str,
+    #[pyo3(from_py_with = crate::convert::arg::text::polarity)] polarity: String,
     smooth_sigma: f64,
     min_area: f64,
     min_contrast: f64,
     ambiguity: f64,
-    method: &str,
+    #[pyo3(from_py_with = crate::convert::arg::text::method)] method: String,
     spacing: Option<f64>,
     contour_sigma: f64,
 ) -> PyResult<OutlineTuple<'py>> {
     let options = ExtractOptions {
         level,
         levels,
-        polarity: parse_polarity(polarity)?,
+        polarity: parse_polarity(&polarity)?,
         smooth_sigma,
         min_area,
         min_contrast,
         ambiguity,
-        refinement: parse_refinement(method)?,
+        refinement: parse_refinement(&method)?,
         spacing,
         contour_sigma,
     };

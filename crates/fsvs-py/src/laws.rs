@@ -71,20 +71,20 @@ law_pymethods! {
     error_rms = "RMS point error of the last call (normalized units).";
 
     #[new]
-    #[pyo3(signature = (desired, depth, gain = 0.5, interaction = "desired", dof = None, rcond = 1e-6, adaptive_gain = None))]
+    #[pyo3(signature = (desired, depth, gain = 0.5, interaction = String::from("desired"), dof = None, rcond = 1e-6, adaptive_gain = None), text_signature = "(desired, depth, gain=0.5, interaction='desired', dof=None, rcond=1e-6, adaptive_gain=None)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
         #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
-        interaction: &str,
+        #[pyo3(from_py_with = crate::convert::arg::text::interaction)] interaction: String,
         dof: Option<&Bound<'_, PyAny>>,
         #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
         adaptive_gain: Option<Bound<'_, AdaptiveGain>>,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, interaction, dof, rcond, adaptive_gain);
-        let mode = self::interaction(interaction)?;
+        let mode = self::interaction(&interaction)?;
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let mask = crate::convert::dof_list(dof)?;
@@ -125,7 +125,7 @@ law_pymethods! {
     error_rms = "RMS point error of the last call.";
 
     #[new]
-    #[pyo3(signature = (desired, depth, gain = 0.5, frequencies = None, weights = None, interaction = "desired", dof = None, rcond = 1e-6, adaptive_gain = None))]
+    #[pyo3(signature = (desired, depth, gain = 0.5, frequencies = None, weights = None, interaction = String::from("desired"), dof = None, rcond = 1e-6, adaptive_gain = None), text_signature = "(desired, depth, gain=0.5, frequencies=None, weights=None, interaction='desired', dof=None, rcond=1e-6, adaptive_gain=None)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -134,13 +134,13 @@ law_pymethods! {
         #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
         frequencies: Option<&Bound<'_, PyAny>>,
         weights: Option<&Bound<'_, PyAny>>,
-        interaction: &str,
+        #[pyo3(from_py_with = crate::convert::arg::text::interaction)] interaction: String,
         dof: Option<&Bound<'_, PyAny>>,
         #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
         adaptive_gain: Option<Bound<'_, AdaptiveGain>>,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, frequencies, weights, interaction, dof, rcond, adaptive_gain);
-        let mode = self::interaction(interaction)?;
+        let mode = self::interaction(&interaction)?;
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let w = weights
@@ -199,23 +199,23 @@ law_pymethods! {
     shift_search = "Integer shift of the last call (``desired[m] <-> current[(m + shift) % N]``), -1 before.";
 
     #[new]
-    #[pyo3(signature = (desired, depth, gain = 0.5, shift_method = "affine", interaction = "desired", dof = None, subsample = false, rcond = 1e-6, adaptive_gain = None))]
+    #[pyo3(signature = (desired, depth, gain = 0.5, shift_method = String::from("affine"), interaction = String::from("desired"), dof = None, subsample = false, rcond = 1e-6, adaptive_gain = None), text_signature = "(desired, depth, gain=0.5, shift_method='affine', interaction='desired', dof=None, subsample=False, rcond=1e-6, adaptive_gain=None)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
         #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
-        shift_method: &str,
-        interaction: &str,
+        #[pyo3(from_py_with = crate::convert::arg::text::shift_method)] shift_method: String,
+        #[pyo3(from_py_with = crate::convert::arg::text::interaction)] interaction: String,
         dof: Option<&Bound<'_, PyAny>>,
-        subsample: bool,
+        #[pyo3(from_py_with = crate::convert::arg::flag::subsample)] subsample: bool,
         #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
         adaptive_gain: Option<Bound<'_, AdaptiveGain>>,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, shift_method, interaction, dof, subsample, rcond, adaptive_gain);
-        let mode = self::interaction(interaction)?;
-        let m = self::shift_method(shift_method)?;
+        let mode = self::interaction(&interaction)?;
+        let m = self::shift_method(&shift_method)?;
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let mask = crate::convert::dof_list(dof)?;

@@ -86,7 +86,7 @@ pub fn moment_features<'py>(
     points: &Bound<'py, PyAny>,
     #[pyo3(from_py_with = crate::convert::arg::desired_area)] desired_area: f64,
     #[pyo3(from_py_with = crate::convert::arg::depth)] depth: f64,
-    plane: Option<(f64, f64, f64)>,
+    #[pyo3(from_py_with = crate::convert::arg::moment_plane::plane)] plane: Option<(f64, f64, f64)>,
     invariants: Option<(String, String)>,
     alpha_frequency: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(
@@ -149,21 +149,21 @@ law_pymethods! {
     error_rms = "RMS of the feature error of the last call (mixed units: m and rad; for display).";
 
     #[new]
-    #[pyo3(signature = (desired, depth, gain = 0.5, interaction = "desired", dof = None, desired_plane = None, invariants = None, rcond = 1e-6))]
+    #[pyo3(signature = (desired, depth, gain = 0.5, interaction = String::from("desired"), dof = None, desired_plane = None, invariants = None, rcond = 1e-6), text_signature = "(desired, depth, gain=0.5, interaction='desired', dof=None, desired_plane=None, invariants=None, rcond=1e-6)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         #[pyo3(from_py_with = crate::convert::arg::depth)] depth: f64,
         #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
-        interaction: &str,
+        #[pyo3(from_py_with = crate::convert::arg::text::interaction)] interaction: String,
         dof: Option<&Bound<'_, PyAny>>,
-        desired_plane: Option<(f64, f64, f64)>,
+        #[pyo3(from_py_with = crate::convert::arg::moment_plane::desired_plane)] desired_plane: Option<(f64, f64, f64)>,
         invariants: Option<(String, String)>,
         #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, interaction, dof, desired_plane, invariants, rcond);
-        let mode = crate::laws::interaction(interaction)?;
+        let mode = crate::laws::interaction(&interaction)?;
         let d = points(desired, "desired")?;
         let mask = crate::convert::dof_list(dof)?;
         let pair = invariant_pair(invariants)?;
@@ -197,7 +197,7 @@ law_pymethods! {
         &self,
         py: Python<'py>,
         current: &Bound<'py, PyAny>,
-        plane: Option<(f64, f64, f64)>,
+        #[pyo3(from_py_with = crate::convert::arg::moment_plane::plane)] plane: Option<(f64, f64, f64)>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = points(current, "current")?;
         let pl = self::plane(plane);

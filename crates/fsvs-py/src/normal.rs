@@ -45,21 +45,21 @@ law_pymethods! {
     shift_search = "Integer shift of the last call, -1 before.";
 
     #[new]
-    #[pyo3(signature = (desired, depth, gain = 0.5, shift_method = "affine", interaction = "desired", dof = None, rcond = 1e-6))]
+    #[pyo3(signature = (desired, depth, gain = 0.5, shift_method = String::from("affine"), interaction = String::from("desired"), dof = None, rcond = 1e-6), text_signature = "(desired, depth, gain=0.5, shift_method='affine', interaction='desired', dof=None, rcond=1e-6)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
         #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
-        shift_method: &str,
-        interaction: &str,
+        #[pyo3(from_py_with = crate::convert::arg::text::shift_method)] shift_method: String,
+        #[pyo3(from_py_with = crate::convert::arg::text::interaction)] interaction: String,
         dof: Option<&Bound<'_, PyAny>>,
         #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, shift_method, interaction, dof, rcond);
-        let mode = crate::laws::interaction(interaction)?;
-        let m = crate::laws::shift_method(shift_method)?;
+        let mode = crate::laws::interaction(&interaction)?;
+        let m = crate::laws::shift_method(&shift_method)?;
         let d = crate::convert::points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let mask = crate::convert::dof_list(dof)?;

@@ -51,9 +51,9 @@ law_pymethods! {
         #[pyo3(from_py_with = crate::convert::arg::reach_tolerance_m)] reach_tolerance_m: f64,
         #[pyo3(from_py_with = crate::convert::arg::reach_tolerance_deg)] reach_tolerance_deg: f64,
         #[pyo3(from_py_with = crate::convert::arg::regularization)] regularization: f64,
-        weight_bounds: Option<(f64, f64)>,
+        #[pyo3(from_py_with = crate::convert::arg::weight_bounds)] weight_bounds: Option<(f64, f64)>,
         #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
-        correspondence: Option<&str>,
+        #[pyo3(from_py_with = crate::convert::arg::text::opt::correspondence)] correspondence: Option<String>,
         model: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, waypoints, gain, reach_tolerance_m, reach_tolerance_deg, regularization, weight_bounds, rcond, correspondence, model);
@@ -78,7 +78,7 @@ law_pymethods! {
             reach_tolerance_rad: reach_tolerance_deg.to_radians(),
             regularization,
             weight_bounds,
-            correspondence: crate::convert::correspondence(correspondence, None)?,
+            correspondence: crate::convert::correspondence(correspondence.as_deref(), None)?,
         };
         let mut inner = crate::interrupt::detach(py, || core::PathFollowingServo::new(&d, z, &w, opts))?;
         if let Some(m) = model {

@@ -4,10 +4,39 @@ use fsvs_core::laws::{self as core, PbvsOptions, ServoOptions};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
+use pyo3::types::{PyList, PyTuple};
 
 use crate::convert::{matrix4, matrix_to_py, points};
 use crate::errors::MapPyErr;
 use crate::servo::law_pymethods;
+
+/// ``plane``: ``None`` or ``(normal (3,), distance)``; a wrong type (a bool among the
+/// numbers included) is a `TypeError` naming ``plane``.
+fn pbvs_plane(obj: &Bound<'_, PyAny>) -> PyResult<Option<([f64; 3], f64)>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    let items: Vec<Bound<'_, PyAny>> = match (obj.cast::<PyTuple>(), obj.cast::<PyList>()) {
+        (Ok(t), _) => t.iter().collect(),
+        (_, Ok(l)) => l.iter().collect(),
+        _ => {
+            return Err(crate::convert::type_error(
+                "plane",
+                "a (normal, distance) pair",
+                obj,
+            ))
+        }
+    };
+    let [n, d] = items.as_slice() else {
+        return Err(crate::convert::type_error(
+            "plane",
+            "a (normal, distance) pair",
+            obj,
+        ));
+    };
+    let normal = crate::convert::vector::<3>(n, "plane normal")?;
+    Ok(Some((normal, crate::convert::named_number(d, "plane")?)))
+}
 
 /// Position-based servoing on ``e = (c*t_c, thetau(c*R_c))``: ``v = -gain * R^T t``,
 /// ``w = -gain * thetau`` with ``(R, t)`` the current camera pose in the desired
@@ -38,19 +67,13 @@ law_pymethods! {
         py: Python<'_>,
         #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
         dof: Option<&Bound<'_, PyAny>>,
-        plane: Option<(Bound<'_, PyAny>, f64)>,
+        #[pyo3(from_py_with = pbvs_plane)] plane: Option<([f64; 3], f64)>,
         desired: Option<&Bound<'_, PyAny>>,
-        correspondence: Option<&str>,
+        #[pyo3(from_py_with = crate::convert::arg::text::opt::correspondence)] correspondence: Option<String>,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; gain, dof, plane, desired, correspondence);
         let mask = crate::convert::dof_list(dof)?;
-        let pl = match plane {
-            Some((n, d)) => {
-                let n: [f64; 3] = crate::convert::vector(&n, "plane normal")?;
-                Some((Vector3::new(n[0], n[1], n[2]), d))
-            }
-            None => None,
-        };
+        let pl = plane.map(|(n, d)| (Vector3::new(n[0], n[1], n[2]), d));
         let mut inner = core::Pbvs::new(PbvsOptions {
             servo: ServoOptions {
                 gain,
@@ -60,7 +83,7 @@ law_pymethods! {
             plane: pl,
         })
         .py_err()?;
-        let mode = crate::convert::correspondence(correspondence, None)?;
+        let mode = crate::convert::correspondence(correspondence.as_deref(), None)?;
         if let Some(d) = desired {
             inner
                 .set_desired_contour(&points(d, "desired")?, mode)

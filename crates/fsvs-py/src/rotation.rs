@@ -144,14 +144,14 @@ fn max_iterations(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// ``frequencies``: keep the K lowest nonzero |k|. ``tolerance_deg``: stop when the
 /// update is below it; ``max_iterations``: at most 10000. ``initial``: a starting rotation (3x3).
 #[pyfunction]
-#[pyo3(signature = (current, desired, axes = "xy", model = "general", frequencies = None, max_iterations = 50, tolerance_deg = 1e-7, initial = None))]
+#[pyo3(signature = (current, desired, axes = String::from("xy"), model = String::from("general"), frequencies = None, max_iterations = 50, tolerance_deg = 1e-7, initial = None), text_signature = "(current, desired, axes='xy', model='general', frequencies=None, max_iterations=50, tolerance_deg=1e-7, initial=None)")]
 #[allow(clippy::too_many_arguments)]
 pub fn estimate_rotation(
     py: Python<'_>,
     current: &Bound<'_, PyAny>,
     desired: &Bound<'_, PyAny>,
-    axes: &str,
-    model: &str,
+    #[pyo3(from_py_with = crate::convert::arg::text::axes)] axes: String,
+    #[pyo3(from_py_with = crate::convert::arg::text::model)] model: String,
     frequencies: Option<&Bound<'_, PyAny>>,
     #[pyo3(from_py_with = max_iterations)] max_iterations: usize,
     #[pyo3(from_py_with = crate::convert::arg::tolerance_deg)] tolerance_deg: f64,
@@ -160,7 +160,7 @@ pub fn estimate_rotation(
     let ax: Axes = axes.parse().py_err()?;
     let frequencies =
         crate::convert::opt_count(frequencies, "frequencies", RotationError::new_err)?;
-    let model = RotationModel::parse(model, ax).py_err()?;
+    let model = RotationModel::parse(&model, ax).py_err()?;
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
     let initial = initial.map(|m| matrix3(m, "initial")).transpose()?;

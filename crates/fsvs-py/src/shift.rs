@@ -116,13 +116,13 @@ impl ShiftEstimate {
 /// and ellipses have affine twins that are not rigid: use ``"similarity"`` for them. See
 /// ``docs/conventions.md``.
 #[pyfunction]
-#[pyo3(signature = (current, desired, method = "affine", refine = true, tie_tolerance = None))]
+#[pyo3(signature = (current, desired, method = String::from("affine"), refine = true, tie_tolerance = None), text_signature = "(current, desired, method='affine', refine=True, tie_tolerance=None)")]
 pub fn estimate_shift(
     py: Python<'_>,
     current: &Bound<'_, PyAny>,
     desired: &Bound<'_, PyAny>,
-    method: &str,
-    refine: bool,
+    #[pyo3(from_py_with = crate::convert::arg::text::method)] method: String,
+    #[pyo3(from_py_with = crate::convert::arg::flag::refine)] refine: bool,
     tie_tolerance: Option<f64>,
 ) -> PyResult<ShiftEstimate> {
     let m: ShiftMethod = method.parse().py_err()?;
@@ -137,12 +137,12 @@ pub fn estimate_shift(
 /// The score of every cyclic shift, ``(N,)`` in [0, 1] (higher is better); for
 /// ``affine`` it is ``1 - r(s)/||c~||^2`` with ``r(s)`` the least-squares residual.
 #[pyfunction]
-#[pyo3(signature = (current, desired, method = "affine"))]
+#[pyo3(signature = (current, desired, method = String::from("affine")), text_signature = "(current, desired, method='affine')")]
 pub fn shift_scores<'py>(
     py: Python<'py>,
     current: &Bound<'py, PyAny>,
     desired: &Bound<'py, PyAny>,
-    method: &str,
+    #[pyo3(from_py_with = crate::convert::arg::text::method)] method: String,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let m: ShiftMethod = method.parse().py_err()?;
     let c = points(current, "current")?;

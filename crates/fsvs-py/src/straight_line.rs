@@ -44,7 +44,7 @@ law_pymethods! {
     alignment = "The last shift of the alignment (0 with ``correspondence=\"given\"``).";
 
     #[new]
-    #[pyo3(signature = (desired, depth, gain = 0.5, rotation_gain = None, dof = None, estimator = "auto", shift_method = None, frequencies = None, correspondence = None, model = None))]
+    #[pyo3(signature = (desired, depth, gain = 0.5, rotation_gain = None, dof = None, estimator = String::from("auto"), shift_method = None, frequencies = None, correspondence = None, model = None), text_signature = "(desired, depth, gain=0.5, rotation_gain=None, dof=None, estimator='auto', shift_method=None, frequencies=None, correspondence=None, model=None)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -53,19 +53,19 @@ law_pymethods! {
         #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
         #[pyo3(from_py_with = crate::convert::arg::opt::rotation_gain)] rotation_gain: Option<f64>,
         dof: Option<&Bound<'_, PyAny>>,
-        estimator: &str,
-        shift_method: Option<&str>,
+        #[pyo3(from_py_with = crate::convert::arg::text::estimator)] estimator: String,
+        #[pyo3(from_py_with = crate::convert::arg::text::opt::shift_method)] shift_method: Option<String>,
         frequencies: Option<&Bound<'_, PyAny>>,
-        correspondence: Option<&str>,
+        #[pyo3(from_py_with = crate::convert::arg::text::opt::correspondence)] correspondence: Option<String>,
         model: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, rotation_gain, dof, estimator, shift_method, frequencies, correspondence, model);
         let d = points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let mask = crate::convert::dof_list(dof)?;
-        let source = RotationSource::parse(estimator, &mask).py_err()?;
+        let source = RotationSource::parse(&estimator, &mask).py_err()?;
         let frequencies = crate::convert::opt_count(frequencies, "frequencies", LawError::new_err)?;
-        let sm = crate::convert::correspondence(correspondence, shift_method)?;
+        let sm = crate::convert::correspondence(correspondence.as_deref(), shift_method.as_deref())?;
         let defaults = StraightLineOptions::default();
         let opts = StraightLineOptions {
             servo: ServoOptions {

@@ -177,10 +177,12 @@ impl NormalContourIbvs {
         current_depth: Option<&Depths>,
     ) -> Result<Twist, LawError> {
         let n = self.len();
-        if let Some(Depths::PerPoint(v)) = current_depth {
-            if v.len() != current.len() || current.len() != n {
+        // as CorrespondenceFreeIbvs: per-point depths need a current of N points (no
+        // resampling), then one depth per current point (an error naming `depth`)
+        if let Some(Depths::PerPoint(_)) = current_depth {
+            if current.len() != n {
                 return Err(LawError::DepthAfterResample {
-                    got: v.len(),
+                    got: current.len(),
                     expected: n,
                 });
             }
