@@ -858,6 +858,10 @@ WRONG_TYPES: list = [
     (kw(F.PBVS, plane=(np.array([False, False, True]), 1.0)), (), "plane normal"),
     (kw(F.PBVS, plane="ab"), (), "plane"),
     (kw(F.MomentsServo, desired_plane=(True, 0.0, 1.0)), (D, 1.0), "desired_plane"),
+    (kw(F.pseudo_inverse, rcond="x"), (np.eye(3),), "rcond"),
+    (kw(F.render_polygons, blur_sigma=None), ([D * 100 + 50], 200, 200), "blur_sigma"),
+    (kw(F.contour_outline, levels=(True, 200.0)), (np.full((20, 20), 9, np.uint8),), "levels"),
+    (kw(F.contour_outline, smooth_sigma="1"), (np.full((20, 20), 9, np.uint8),), "smooth_sigma"),
 ]
 
 BAD_INPUTS += [

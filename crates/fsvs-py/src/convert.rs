@@ -667,6 +667,16 @@ pub mod arg {
         Ok(Some((lo, hi)))
     }
 
+    /// `levels`: `None` or the `(dark, bright)` grey levels.
+    pub fn levels(obj: &Bound<'_, PyAny>) -> PyResult<Option<(f64, f64)>> {
+        if obj.is_none() {
+            return Ok(None);
+        }
+        let [a, b] =
+            crate::convert::number_tuple::<2>(obj, "levels", crate::errors::ImageError::new_err)?;
+        Ok(Some((a, b)))
+    }
+
     macro_rules! planes {
         ($($name:ident),* $(,)?) => {$(
             #[doc = concat!("`", stringify!($name), "`: `None` or `(A, B, C)` of the plane `1/Z = A·x + B·y + C`.")]
@@ -697,6 +707,17 @@ pub mod arg {
 
     numbers!(
         delta,
+        smooth_sigma,
+        min_area,
+        min_contrast,
+        ambiguity,
+        contour_sigma,
+        foreground,
+        background,
+        blur_sigma,
+        noise,
+        max_step,
+        distance,
         fx,
         fy,
         cx,
@@ -718,6 +739,6 @@ pub mod arg {
     /// Optional real numbers: `None` stays `None`.
     pub mod opt {
         use pyo3::prelude::*;
-        opt_numbers!(rotation_gain, tie_tolerance);
+        opt_numbers!(rotation_gain, tie_tolerance, level, spacing);
     }
 }

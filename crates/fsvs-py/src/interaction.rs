@@ -30,7 +30,7 @@ pub fn interaction_matrix<'py>(
 pub fn pseudo_inverse<'py>(
     py: Python<'py>,
     matrix: &Bound<'py, PyAny>,
-    rcond: f64,
+    #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let m = crate::convert::matrix(matrix, "matrix")?;
     let p = crate::interrupt::detach(py, || core::pseudo_inverse(&m, rcond))?;

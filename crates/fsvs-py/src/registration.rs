@@ -344,7 +344,7 @@ pub fn decompose_homography<'py>(
     py: Python<'py>,
     homography: &Bound<'py, PyAny>,
     normal: &Bound<'py, PyAny>,
-    distance: f64,
+    #[pyo3(from_py_with = crate::convert::arg::distance)] distance: f64,
 ) -> PyResult<RotationAndTranslation<'py>> {
     let h = matrix3(homography, "homography")?;
     let n = Vector3::from(vector::<3>(normal, "normal")?);

@@ -63,10 +63,10 @@ pub fn render_polygons<'py>(
     polygons: &Bound<'py, PyAny>,
     width: &Bound<'py, PyAny>,
     height: &Bound<'py, PyAny>,
-    foreground: f64,
-    background: f64,
-    blur_sigma: f64,
-    noise: f64,
+    #[pyo3(from_py_with = crate::convert::arg::foreground)] foreground: f64,
+    #[pyo3(from_py_with = crate::convert::arg::background)] background: f64,
+    #[pyo3(from_py_with = crate::convert::arg::blur_sigma)] blur_sigma: f64,
+    #[pyo3(from_py_with = crate::convert::arg::noise)] noise: f64,
     draws: Option<PyReadonlyArray2<'py, f32>>,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
     let polys = self::polygons(polygons)?;
@@ -129,7 +129,7 @@ pub fn distorted_pixels<'py>(
     points: &Bound<'py, PyAny>,
     intrinsics: &Bound<'py, CameraIntrinsics>,
     coefficients: &Bound<'py, PyAny>,
-    max_step: f64,
+    #[pyo3(from_py_with = crate::convert::arg::max_step)] max_step: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let pts = self::points(points, "points")
         .map_err(|e| RenderError::new_err(e.value(py).to_string()))?;

@@ -123,7 +123,7 @@ pub fn estimate_shift(
     desired: &Bound<'_, PyAny>,
     #[pyo3(from_py_with = crate::convert::arg::text::method)] method: String,
     #[pyo3(from_py_with = crate::convert::arg::flag::refine)] refine: bool,
-    tie_tolerance: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::arg::opt::tie_tolerance)] tie_tolerance: Option<f64>,
 ) -> PyResult<ShiftEstimate> {
     let m: ShiftMethod = method.parse().py_err()?;
     let c = points(current, "current")?;
