@@ -414,3 +414,22 @@ def test_every_law_keeps_its_state_when_a_call_raises(index: int) -> None:
             np.testing.assert_array_equal(after[name], before[name], err_msg=f"{name} {bad[:2]}")
         np.testing.assert_array_equal(_velocity(law, good), _velocity(law, good))
     assert raised >= 3, raised
+
+
+@pytest.mark.parametrize("protocol", [2, pickle.HIGHEST_PROTOCOL])
+def test_a_contour_registration_pickles_and_copies(protocol: int) -> None:
+    """Rebuilt from its desired contour and options (issue 17: it could not be pickled)."""
+    desired = D.copy()
+    reg = fsvs.ContourRegistration(desired, candidates=2, max_iterations=7, tolerance=1e-5)
+    data = pickle.dumps(reg, protocol=protocol)
+    desired += 1.0  # the pickle does not alias the caller's array
+    current = np.roll(D, 5, axis=0) * 1.03 + 0.002
+    expected = reg.register(current)
+    for again in (pickle.loads(data), copy.deepcopy(reg), copy.copy(reg)):
+        assert type(again) is fsvs.ContourRegistration and again is not reg
+        assert again.n_points == reg.n_points
+        got = again.register(current)
+        assert got == expected
+        np.testing.assert_array_equal(got.homography, expected.homography)
+    plane = [0.0, 0.0, 1.0, 1.0]
+    np.testing.assert_array_equal(pickle.loads(data).pose(current, plane), reg.pose(current, plane))

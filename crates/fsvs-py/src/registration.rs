@@ -202,9 +202,13 @@ fn plane(obj: &Bound<'_, PyAny>) -> PyResult<(Vector3<f64>, f64)> {
 /// coordinates, N >= 8): the desired contour's spectra and normalization are prepared
 /// once, and each :meth:`register` call allocates nothing (for current contours no
 /// longer than those seen). See :func:`register_contours` for the method and options.
-#[pyclass(module = "fsvs", name = "ContourRegistration")]
+///
+/// ``pickle`` and ``copy.deepcopy`` rebuild it from its desired contour and options
+/// (a registration keeps no state between calls but its workspace).
+#[pyclass(module = "fsvs", name = "ContourRegistration", frozen)]
 pub struct ContourRegistration {
     inner: crate::servo::Shared<core::ContourRegistration>,
+    ctor: crate::servo::Ctor,
 }
 
 #[pymethods]
@@ -222,9 +226,18 @@ impl ContourRegistration {
         let d = points(desired, "desired")?;
         let opts = options(candidates, max_iterations, tolerance, tie_tolerance)?;
         let inner = crate::interrupt::detach(py, || core::ContourRegistration::new(&d, opts))?;
+        let ctor =
+            crate::servo::ctor!(py; desired, candidates, max_iterations, tolerance, tie_tolerance);
         Ok(Self {
             inner: crate::servo::Shared::new(inner),
+            ctor,
         })
+    }
+
+    /// Pickling (and ``copy``) rebuilds the registration from its desired contour and
+    /// options: ``(copyreg.__newobj_ex__, (ContourRegistration, (), kwargs))``.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.get().ctor.reduce(slf.as_any(), 0.0, None)
     }
 
     /// Registers ``current`` ``(M, 2)`` (any length >= 8, any start, either orientation).
