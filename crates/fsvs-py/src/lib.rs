@@ -1,8 +1,11 @@
 //! PyO3 bindings of `fsvs-core`: the module `fsvs._fsvs`.
 //!
 //! One file per concept; each binding checks shapes, converts, runs the core
-//! with the GIL released (`py.detach`) and maps the core's errors onto
-//! specific `ValueError` subclasses. No math lives here.
+//! with the GIL released and Ctrl-C enabled (`interrupt::detach`) and maps the
+//! core's errors onto specific `ValueError` subclasses (a refused allocation onto
+//! `MemoryError`, an interrupted call onto the signal handler's exception). An
+//! argument of the wrong Python type is a `TypeError` naming it (`convert::arg`).
+//! No math lives here.
 //!
 //! A law (and a `ContourRegistration`) keeps its core object behind a mutex
 //! ([`servo::Shared`]): one object shared by Python threads runs its calls one
