@@ -238,7 +238,13 @@ fn check_all(n: usize) -> Vec<Check> {
 #[test]
 fn every_entry_point_reserves_its_peak() {
     let mut failures = Vec::new();
-    for n in [4099, 65536, 100_003] {
+    // a prime (rustfft's Bluestein plan) and a power of two; larger in a release build
+    let sizes: &[usize] = if cfg!(debug_assertions) {
+        &[1031, 4096]
+    } else {
+        &[4099, 65536, 100_003]
+    };
+    for &n in sizes {
         for (name, peak, reserved) in check_all(n) {
             println!(
                 "{n:>7} {name:<45} peak {:>8.1} B/pt reserved {:>8.1} B/pt",
@@ -258,12 +264,17 @@ fn every_entry_point_reserves_its_peak() {
 
 #[test]
 fn images_reserve_their_peak() {
-    let (w, h) = (1201, 997);
+    let (w, h) = if cfg!(debug_assertions) {
+        (301, 257)
+    } else {
+        (1201, 997)
+    };
+    let (fw, fh) = (w as f64, h as f64);
     let square: Vec<Point2> = vec![
-        [300.0, 250.0],
-        [900.0, 260.0],
-        [880.0, 700.0],
-        [320.0, 720.0],
+        [0.25 * fw, 0.25 * fh],
+        [0.75 * fw, 0.26 * fh],
+        [0.73 * fw, 0.7 * fh],
+        [0.27 * fw, 0.72 * fh],
     ];
     let opts = RenderOptions {
         blur_sigma: 1.5,
