@@ -194,7 +194,7 @@ impl ShiftEstimator {
         validate(desired, "desired")?;
         let n = desired.len();
         // measured at 240–292 bytes per point by `tests/memory_budget.rs`
-        crate::memory::reserve_points("desired", n, 384)?;
+        crate::memory::reserve_points("desired", n, 320)?;
         let mut fft = FftPair::new(n);
         let m = crate::contour::mean(desired);
         // Centred and scaled to unit energy (every score is scale-invariant): the

@@ -136,8 +136,8 @@ law_pymethods! {
 
     /// The weights of the last call ``(2N,)`` (Re, Im per frequency, in the order of ``FourierIBVS.selected_frequencies``: 0, 1, -1, 2, -2, ...).
     #[getter]
-    fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_to_py(py, self.inner.lock().weights())
+    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        crate::convert::slice_to_py(py, self.inner.lock().weights())
     }
     /// Index of the current target waypoint (``total`` = the goal).
     #[getter]
