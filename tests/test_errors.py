@@ -3,8 +3,10 @@
 The tables below are data: each row is (callable, args, expected exception,
 substring of the message). Every call must raise exactly that ValueError
 subclass (never a PyO3 PanicException, never a crash) with a message that names
-the offending argument. Rows in KNOWN_BUGS document where the core does not do
-so yet; they run as strict xfails so that a fix is noticed.
+the offending argument. Rows in WRONG_TYPES give an argument of the wrong Python
+type: a TypeError whose message starts with the argument's name. Rows in KNOWN_BUGS
+document where the core does not do so yet; they run as strict xfails so that a fix
+is noticed.
 
 Choices where docs/conventions.md is silent (documented here, not tested as errors):
 * descriptors, resampling, fractional shifts and the point laws (IBVS,
