@@ -41,6 +41,12 @@
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector3};
 use thiserror::Error;
 
+use crate::memory::{reserve_points, AllocError};
+
+/// The peak working set of [`ContourRegistration::new`] per desired point (bytes;
+/// measured at 400–452 by `tests/memory_budget.rs`, prime N with rustfft's Bluestein plans).
+const PEAK_BYTES_PER_POINT: usize = 600;
+
 use crate::contour::{
     resample_segments_into, reverse_keep_first, validate, ContourError, MAX_POINTS,
 };
@@ -76,6 +82,12 @@ pub const PRIOR_FLOOR: f64 = 1e-14;
 /// Errors of the registration and of the contour pose.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum RegistrationError {
+    /// A buffer sized by the input could not be allocated (Python's `MemoryError`).
+    #[error(transparent)]
+    Memory(#[from] crate::memory::AllocError),
+    /// The call was interrupted ([`crate::interrupt`]; Python's `KeyboardInterrupt`).
+    #[error(transparent)]
+    Interrupted(#[from] crate::interrupt::Interrupted),
     /// A contour is invalid (too few points, non-finite, constant or collinear).
     #[error(transparent)]
     Contour(#[from] ContourError),
@@ -415,6 +427,7 @@ impl ContourRegistration {
         options.check()?;
         let area = validate(desired, "desired")?;
         let n = desired.len();
+        reserve_points("desired", n, PEAK_BYTES_PER_POINT)?;
         let td = normalization(desired);
         let dn: Vec<Point2> = desired.iter().map(|&p| apply(&td, p)).collect();
         let dmono = dn
@@ -482,6 +495,17 @@ impl ContourRegistration {
         let area = validate(current, "current")?;
         let n = self.n;
         let nc = current.len();
+        // `cur` and `segs` follow the current contour's length (any M ≥ 8)
+        let grow = nc.saturating_sub(self.cur.capacity());
+        self.cur.try_reserve_exact(grow).map_err(|_| AllocError {
+            name: "current",
+            bytes: crate::memory::bytes_of::<Point2>(nc),
+        })?;
+        let grow = nc.saturating_sub(self.segs.capacity());
+        self.segs.try_reserve_exact(grow).map_err(|_| AllocError {
+            name: "current",
+            bytes: crate::memory::bytes_of::<Segment>(nc),
+        })?;
         self.cur.clear();
         self.cur.extend_from_slice(current);
         let reversed = area.signum() != self.desired_orientation;
@@ -559,7 +583,7 @@ impl ContourRegistration {
                 self.nearest[m] = self.seg_of_work[(m + s) % n];
             }
             refined += 1;
-            let Some(r) = self.refine(h0, best_cost) else {
+            let Some(r) = self.refine(h0, best_cost)? else {
                 continue;
             };
             if r.cost < best_cost {
@@ -595,7 +619,10 @@ impl ContourRegistration {
                 // prior far off can slide into a degenerate homography that folds the
                 // desired contour onto a piece of the current one (a small point-to-curve
                 // residual): such a candidate is dropped
-                if let Some(r) = self.refine(h0, f64::INFINITY).filter(|r| self.covers(&r.h)) {
+                if let Some(r) = self
+                    .refine(h0, f64::INFINITY)?
+                    .filter(|r| self.covers(&r.h))
+                {
                     if r.cost < best_cost {
                         best_cost = r.cost;
                         self.best_nearest.copy_from_slice(&self.nearest);
@@ -839,12 +866,37 @@ impl ContourRegistration {
     /// Gauss–Newton with Levenberg–Marquardt damping from `h` on the point-to-curve
     /// residual; abandons the candidate when it stays far above `best_cost`. Leaves
     /// the nearest segments of the accepted parameters in `self.nearest`.
-    fn refine(&mut self, mut h: [f64; 8], best_cost: f64) -> Option<Refined> {
+    fn refine(
+        &mut self,
+        h: [f64; 8],
+        best_cost: f64,
+    ) -> Result<Option<Refined>, crate::interrupt::Interrupted> {
+        let mut stopped = false;
+        let out = self.refine_polled(h, best_cost, &mut stopped);
+        if stopped {
+            Err(crate::interrupt::Interrupted)
+        } else {
+            Ok(out)
+        }
+    }
+
+    /// [`refine`](Self::refine), polling [`crate::interrupt`] every iteration (`stopped`
+    /// set and `None` when it says stop).
+    fn refine_polled(
+        &mut self,
+        mut h: [f64; 8],
+        best_cost: f64,
+        stopped: &mut bool,
+    ) -> Option<Refined> {
         let mut mu: f64 = 1e-4;
         let mut accepted: Option<(Pass, [f64; 8])> = None;
         let mut iterations = 0;
         let mut last_accepted = false;
         for it in 0..=self.options.max_iterations {
+            if crate::interrupt::poll().is_err() {
+                *stopped = true;
+                return None;
+            }
             // a wide nearest-segment search on the first pass only
             let window = if it == 0 { SEARCH_WINDOW } else { TRACK_WINDOW };
             let now = self.pass(&h, window, true);
@@ -1145,6 +1197,8 @@ impl RegistrationError {
     /// The argument or option the error is about (`None` when no homography was found).
     pub fn parameter(&self) -> Option<&'static str> {
         match self {
+            Self::Memory(e) => e.parameter(),
+            Self::Interrupted(e) => e.parameter(),
             Self::Contour(e) => e.parameter(),
             Self::Shift(e) => e.parameter(),
             Self::Geometry(e) => e.parameter(),

@@ -7,7 +7,7 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArray
 use pyo3::prelude::*;
 
 use crate::convert::points_to_py;
-use crate::errors::{ImageError, MapPyErr};
+use crate::errors::ImageError;
 
 thread_local! {
     /// One extractor per thread: its histograms, buffers and FFT plans are reused
@@ -32,14 +32,13 @@ fn run<T: Sample + numpy::Element>(
             copy.as_slice().unwrap_or(&[])
         }
     };
-    py.detach(|| {
+    crate::interrupt::detach(py, || {
         let image = ImageView::contiguous(data, w, h)?;
         EXTRACTOR.with(|e| match e.try_borrow_mut() {
             Ok(mut extractor) => extractor.extract(image, options),
             Err(_) => ContourExtractor::new().extract(image, options),
         })
     })
-    .py_err()
 }
 
 fn parse_polarity(value: &str) -> PyResult<Polarity> {
@@ -88,33 +87,31 @@ type OutlineTuple<'py> = (
 /// Raises ``ImageError`` (bad image or option), ``NoContourError``,
 /// ``AmbiguousContourError`` or ``BorderContactError``.
 #[pyfunction]
-#[pyo3(signature = (image, *, level=None, levels=None, polarity="auto", smooth_sigma=0.0,
-    min_area=20.0, min_contrast=10.0, ambiguity=0.9, method="integral", spacing=Some(0.5),
-    contour_sigma=0.5))]
+#[pyo3(signature = (image, *, level=None, levels=None, polarity = String::from("auto"), smooth_sigma=0.0, min_area=20.0, min_contrast=10.0, ambiguity=0.9, method = String::from("integral"), spacing=Some(0.5), contour_sigma=0.5), text_signature = "(image, *, level=None, levels=None, polarity='auto', smooth_sigma=0.0, min_area=20.0, min_contrast=10.0, ambiguity=0.9, method='integral', spacing=0.5, contour_sigma=0.5)")]
 #[allow(clippy::too_many_arguments)]
 pub fn contour_outline<'py>(
     py: Python<'py>,
     image: &Bound<'py, PyAny>,
-    level: Option<f64>,
-    levels: Option<(f64, f64)>,
-    polarity: &str,
-    smooth_sigma: f64,
-    min_area: f64,
-    min_contrast: f64,
-    ambiguity: f64,
-    method: &str,
-    spacing: Option<f64>,
-    contour_sigma: f64,
+    #[pyo3(from_py_with = crate::convert::arg::opt::level)] level: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::arg::levels)] levels: Option<(f64, f64)>,
+    #[pyo3(from_py_with = crate::convert::arg::text::polarity)] polarity: String,
+    #[pyo3(from_py_with = crate::convert::arg::smooth_sigma)] smooth_sigma: f64,
+    #[pyo3(from_py_with = crate::convert::arg::min_area)] min_area: f64,
+    #[pyo3(from_py_with = crate::convert::arg::min_contrast)] min_contrast: f64,
+    #[pyo3(from_py_with = crate::convert::arg::ambiguity)] ambiguity: f64,
+    #[pyo3(from_py_with = crate::convert::arg::text::method)] method: String,
+    #[pyo3(from_py_with = crate::convert::arg::opt::spacing)] spacing: Option<f64>,
+    #[pyo3(from_py_with = crate::convert::arg::contour_sigma)] contour_sigma: f64,
 ) -> PyResult<OutlineTuple<'py>> {
     let options = ExtractOptions {
         level,
         levels,
-        polarity: parse_polarity(polarity)?,
+        polarity: parse_polarity(&polarity)?,
         smooth_sigma,
         min_area,
         min_contrast,
         ambiguity,
-        refinement: parse_refinement(method)?,
+        refinement: parse_refinement(&method)?,
         spacing,
         contour_sigma,
     };

@@ -59,7 +59,7 @@ pub fn polygon_moments<'py>(
     order: usize,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let p = crate::convert::points(points, "points")?;
-    let m = py.detach(|| cm::polygon_moments(&p, order)).py_err()?;
+    let m = crate::interrupt::detach(py, || cm::polygon_moments(&p, order))?;
     let w = order + 1;
     let rows: Vec<Vec<f64>> = (0..w).map(|i| m[i * w..(i + 1) * w].to_vec()).collect();
     PyArray2::from_vec2(py, &rows).map_err(|e| MomentError::new_err(e.to_string()))
@@ -86,7 +86,7 @@ pub fn moment_features<'py>(
     points: &Bound<'py, PyAny>,
     #[pyo3(from_py_with = crate::convert::arg::desired_area)] desired_area: f64,
     #[pyo3(from_py_with = crate::convert::arg::depth)] depth: f64,
-    plane: Option<(f64, f64, f64)>,
+    #[pyo3(from_py_with = crate::convert::arg::moment_plane::plane)] plane: Option<(f64, f64, f64)>,
     invariants: Option<(String, String)>,
     alpha_frequency: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(
@@ -103,18 +103,16 @@ pub fn moment_features<'py>(
     let pair = invariant_pair(invariants)?;
     let alpha_frequency =
         crate::convert::opt_count(alpha_frequency, "alpha_frequency", MomentError::new_err)?;
-    let f = py
-        .detach(|| {
-            let (pair, freq) = match (pair, alpha_frequency) {
-                (Some(given), Some(freq)) => (given, freq),
-                (given, freq) => {
-                    let (default_pair, default_freq) = cm::default_features(&p)?;
-                    (given.unwrap_or(default_pair), freq.unwrap_or(default_freq))
-                }
-            };
-            cm::moment_features(&p, &pl, desired_area, depth, pair, freq)
-        })
-        .py_err()?;
+    let f = crate::interrupt::detach(py, || {
+        let (pair, freq) = match (pair, alpha_frequency) {
+            (Some(given), Some(freq)) => (given, freq),
+            (given, freq) => {
+                let (default_pair, default_freq) = cm::default_features(&p)?;
+                (given.unwrap_or(default_pair), freq.unwrap_or(default_freq))
+            }
+        };
+        cm::moment_features(&p, &pl, desired_area, depth, pair, freq)
+    })?;
     Ok((
         vec_to_py(py, &f.values),
         matrix_to_py(py, &f.interaction)?,
@@ -151,21 +149,21 @@ law_pymethods! {
     error_rms = "RMS of the feature error of the last call (mixed units: m and rad; for display).";
 
     #[new]
-    #[pyo3(signature = (desired, depth, gain = 0.5, interaction = "desired", dof = None, desired_plane = None, invariants = None, rcond = 1e-6))]
+    #[pyo3(signature = (desired, depth, gain = 0.5, interaction = String::from("desired"), dof = None, desired_plane = None, invariants = None, rcond = 1e-6), text_signature = "(desired, depth, gain=0.5, interaction='desired', dof=None, desired_plane=None, invariants=None, rcond=1e-6)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         #[pyo3(from_py_with = crate::convert::arg::depth)] depth: f64,
         #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
-        interaction: &str,
+        #[pyo3(from_py_with = crate::convert::arg::text::interaction)] interaction: String,
         dof: Option<&Bound<'_, PyAny>>,
-        desired_plane: Option<(f64, f64, f64)>,
+        #[pyo3(from_py_with = crate::convert::arg::moment_plane::desired_plane)] desired_plane: Option<(f64, f64, f64)>,
         invariants: Option<(String, String)>,
         #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, interaction, dof, desired_plane, invariants, rcond);
-        let mode = crate::laws::interaction(interaction)?;
+        let mode = crate::laws::interaction(&interaction)?;
         let d = points(desired, "desired")?;
         let mask = crate::convert::dof_list(dof)?;
         let pair = invariant_pair(invariants)?;
@@ -175,7 +173,7 @@ law_pymethods! {
             invariants: pair,
         };
         Ok(Self {
-            inner: crate::servo::Shared::new(py.detach(|| core::MomentsServo::new(&d, depth, opts)).py_err()?),
+            inner: crate::servo::Shared::new(crate::interrupt::detach(py, || core::MomentsServo::new(&d, depth, opts))?),
             ctor,
         })
     }
@@ -199,7 +197,7 @@ law_pymethods! {
         &self,
         py: Python<'py>,
         current: &Bound<'py, PyAny>,
-        plane: Option<(f64, f64, f64)>,
+        #[pyo3(from_py_with = crate::convert::arg::moment_plane::plane)] plane: Option<(f64, f64, f64)>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = points(current, "current")?;
         let pl = self::plane(plane);

@@ -4,7 +4,7 @@ use fsvs_core::laws::{self as core, NormalOptions};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
-use crate::convert::{depths, points_to_py, vec_to_py};
+use crate::convert::{depths, points_to_py};
 use crate::errors::MapPyErr;
 use crate::servo::law_pymethods;
 
@@ -45,21 +45,21 @@ law_pymethods! {
     shift_search = "Integer shift of the last call, -1 before.";
 
     #[new]
-    #[pyo3(signature = (desired, depth, gain = 0.5, shift_method = "affine", interaction = "desired", dof = None, rcond = 1e-6))]
+    #[pyo3(signature = (desired, depth, gain = 0.5, shift_method = String::from("affine"), interaction = String::from("desired"), dof = None, rcond = 1e-6), text_signature = "(desired, depth, gain=0.5, shift_method='affine', interaction='desired', dof=None, rcond=1e-6)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         desired: &Bound<'_, PyAny>,
         depth: &Bound<'_, PyAny>,
         #[pyo3(from_py_with = crate::convert::arg::gain)] gain: f64,
-        shift_method: &str,
-        interaction: &str,
+        #[pyo3(from_py_with = crate::convert::arg::text::shift_method)] shift_method: String,
+        #[pyo3(from_py_with = crate::convert::arg::text::interaction)] interaction: String,
         dof: Option<&Bound<'_, PyAny>>,
         #[pyo3(from_py_with = crate::convert::arg::rcond)] rcond: f64,
     ) -> PyResult<Self> {
         let ctor = crate::servo::ctor!(py; desired, depth, gain, shift_method, interaction, dof, rcond);
-        let mode = crate::laws::interaction(interaction)?;
-        let m = crate::laws::shift_method(shift_method)?;
+        let mode = crate::laws::interaction(&interaction)?;
+        let m = crate::laws::shift_method(&shift_method)?;
         let d = crate::convert::points(desired, "desired")?;
         let z = depths(depth, "depth")?;
         let mask = crate::convert::dof_list(dof)?;
@@ -68,7 +68,7 @@ law_pymethods! {
             shift_method: m,
         };
         Ok(Self {
-            inner: crate::servo::Shared::new(py.detach(|| core::NormalContourIbvs::new(&d, z, opts)).py_err()?),
+            inner: crate::servo::Shared::new(crate::interrupt::detach(py, || core::NormalContourIbvs::new(&d, z, opts))?),
             ctor,
         })
     }
@@ -80,7 +80,7 @@ law_pymethods! {
     }
     /// The normal error of the last call ``(N,)``.
     #[getter]
-    fn error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec_to_py(py, self.inner.lock().error().as_slice())
+    fn error<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        crate::convert::slice_to_py(py, self.inner.lock().error().as_slice())
     }
 }

@@ -202,9 +202,13 @@ fn plane(obj: &Bound<'_, PyAny>) -> PyResult<(Vector3<f64>, f64)> {
 /// coordinates, N >= 8): the desired contour's spectra and normalization are prepared
 /// once, and each :meth:`register` call allocates nothing (for current contours no
 /// longer than those seen). See :func:`register_contours` for the method and options.
-#[pyclass(module = "fsvs", name = "ContourRegistration")]
+///
+/// ``pickle`` and ``copy.deepcopy`` rebuild it from its desired contour and options
+/// (a registration keeps no state between calls but its workspace).
+#[pyclass(module = "fsvs", name = "ContourRegistration", frozen)]
 pub struct ContourRegistration {
     inner: crate::servo::Shared<core::ContourRegistration>,
+    ctor: crate::servo::Ctor,
 }
 
 #[pymethods]
@@ -221,12 +225,19 @@ impl ContourRegistration {
     ) -> PyResult<Self> {
         let d = points(desired, "desired")?;
         let opts = options(candidates, max_iterations, tolerance, tie_tolerance)?;
-        let inner = py
-            .detach(|| core::ContourRegistration::new(&d, opts))
-            .py_err()?;
+        let inner = crate::interrupt::detach(py, || core::ContourRegistration::new(&d, opts))?;
+        let ctor =
+            crate::servo::ctor!(py; desired, candidates, max_iterations, tolerance, tie_tolerance);
         Ok(Self {
             inner: crate::servo::Shared::new(inner),
+            ctor,
         })
+    }
+
+    /// Pickling (and ``copy``) rebuilds the registration from its desired contour and
+    /// options: ``(copyreg.__newobj_ex__, (ContourRegistration, (), kwargs))``.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.get().ctor.reduce(slf.as_any(), 0.0, None)
     }
 
     /// Registers ``current`` ``(M, 2)`` (any length >= 8, any start, either orientation).
@@ -245,9 +256,7 @@ impl ContourRegistration {
         let c = points(current, "current")?;
         let prior = prior.map(|p| matrix3(p, "prior")).transpose()?;
         let inner = &self.inner;
-        let r = py
-            .detach(|| inner.lock().register_near(&c, prior.as_ref()))
-            .py_err()?;
+        let r = crate::interrupt::detach(py, || inner.lock().register_near(&c, prior.as_ref()))?;
         Ok(Registration::from_core(&r))
     }
 
@@ -263,9 +272,8 @@ impl ContourRegistration {
         let c = points(current, "current")?;
         let (n, d) = plane(desired_plane)?;
         let inner = &self.inner;
-        let (m, _) = py
-            .detach(|| core::contour_pose(&mut inner.lock(), &c, &n, d))
-            .py_err()?;
+        let (m, _) =
+            crate::interrupt::detach(py, || core::contour_pose(&mut inner.lock(), &c, &n, d))?;
         matrix_to_py(py, &m)
     }
 
@@ -304,9 +312,7 @@ pub fn register_contours(
     let c = points(current, "current")?;
     let d = points(desired, "desired")?;
     let opts = options(candidates, max_iterations, tolerance, tie_tolerance)?;
-    let r = py
-        .detach(|| core::register_contours(&c, &d, opts))
-        .py_err()?;
+    let r = crate::interrupt::detach(py, || core::register_contours(&c, &d, opts))?;
     Ok(Registration::from_core(&r))
 }
 
@@ -335,12 +341,10 @@ pub fn contour_pose<'py>(
     let d = points(desired, "desired")?;
     let (n, dist) = plane(desired_plane)?;
     let opts = options(candidates, max_iterations, tolerance, tie_tolerance)?;
-    let (m, _) = py
-        .detach(|| {
-            let mut reg = core::ContourRegistration::new(&d, opts)?;
-            core::contour_pose(&mut reg, &c, &n, dist)
-        })
-        .py_err()?;
+    let (m, _) = crate::interrupt::detach(py, || {
+        let mut reg = core::ContourRegistration::new(&d, opts)?;
+        core::contour_pose(&mut reg, &c, &n, dist)
+    })?;
     matrix_to_py(py, &m)
 }
 
@@ -356,7 +360,7 @@ pub fn decompose_homography<'py>(
     py: Python<'py>,
     homography: &Bound<'py, PyAny>,
     normal: &Bound<'py, PyAny>,
-    distance: f64,
+    #[pyo3(from_py_with = crate::convert::arg::distance)] distance: f64,
 ) -> PyResult<RotationAndTranslation<'py>> {
     let h = matrix3(homography, "homography")?;
     let n = Vector3::from(vector::<3>(normal, "normal")?);

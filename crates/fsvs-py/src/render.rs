@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 
 use crate::camera::CameraIntrinsics;
 use crate::convert::{count, points, points_to_py, weights};
-use crate::errors::{MapPyErr, RenderError};
+use crate::errors::RenderError;
 
 thread_local! {
     /// One renderer per thread: its coverage and blur buffers are reused from call
@@ -63,10 +63,10 @@ pub fn render_polygons<'py>(
     polygons: &Bound<'py, PyAny>,
     width: &Bound<'py, PyAny>,
     height: &Bound<'py, PyAny>,
-    foreground: f64,
-    background: f64,
-    blur_sigma: f64,
-    noise: f64,
+    #[pyo3(from_py_with = crate::convert::arg::foreground)] foreground: f64,
+    #[pyo3(from_py_with = crate::convert::arg::background)] background: f64,
+    #[pyo3(from_py_with = crate::convert::arg::blur_sigma)] blur_sigma: f64,
+    #[pyo3(from_py_with = crate::convert::arg::noise)] noise: f64,
     draws: Option<PyReadonlyArray2<'py, f32>>,
 ) -> PyResult<Bound<'py, PyArray2<u8>>> {
     let polys = self::polygons(polygons)?;
@@ -104,19 +104,17 @@ pub fn render_polygons<'py>(
         }
         (_, false) => None,
     };
-    let pixels = py
-        .detach(|| {
-            let refs: Vec<&[Point2]> = polys.iter().map(Vec::as_slice).collect();
-            let noise = draws.as_deref().map(|d| Noise {
-                draws: d,
-                sigma: noise,
-            });
-            RENDERER.with(|r| match r.try_borrow_mut() {
-                Ok(mut renderer) => renderer.render_image(&refs, w, h, &options, noise),
-                Err(_) => Renderer::new().render_image(&refs, w, h, &options, noise),
-            })
+    let pixels = crate::interrupt::detach(py, || {
+        let refs: Vec<&[Point2]> = polys.iter().map(Vec::as_slice).collect();
+        let noise = draws.as_deref().map(|d| Noise {
+            draws: d,
+            sigma: noise,
+        });
+        RENDERER.with(|r| match r.try_borrow_mut() {
+            Ok(mut renderer) => renderer.render_image(&refs, w, h, &options, noise),
+            Err(_) => Renderer::new().render_image(&refs, w, h, &options, noise),
         })
-        .py_err()?;
+    })?;
     PyArray1::from_vec(py, pixels).reshape([h, w])
 }
 
@@ -131,18 +129,16 @@ pub fn distorted_pixels<'py>(
     points: &Bound<'py, PyAny>,
     intrinsics: &Bound<'py, CameraIntrinsics>,
     coefficients: &Bound<'py, PyAny>,
-    max_step: f64,
+    #[pyo3(from_py_with = crate::convert::arg::max_step)] max_step: f64,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let pts = self::points(points, "points")
         .map_err(|e| RenderError::new_err(e.value(py).to_string()))?;
     let coefficients = weights(coefficients, "coefficients")
         .map_err(|e| RenderError::new_err(e.value(py).to_string()))?;
     let camera = intrinsics.get().inner;
-    let out = py
-        .detach(|| {
-            let model = Distortion::new(&coefficients)?;
-            core_distorted_pixels(&pts, &camera, &model, max_step)
-        })
-        .py_err()?;
+    let out = crate::interrupt::detach(py, || {
+        let model = Distortion::new(&coefficients)?;
+        core_distorted_pixels(&pts, &camera, &model, max_step)
+    })?;
     points_to_py(py, &out)
 }
