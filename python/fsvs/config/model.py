@@ -89,6 +89,35 @@ class ImageSpec:
 
 
 @dataclass(frozen=True)
+class RobotSpec:
+    """``[robot]``: the camera on an arm (``docs/robot.md``).
+
+    ``model``: a key of :data:`fsvs.robot.MODELS`; ``eMc``: the camera pose in the tool
+    frame (pose vector, metres and degrees); the start: either ``wMo`` (the target pose in
+    the arm's world frame; the start configuration is solved by inverse kinematics, seeded
+    at ``ik_seed_deg`` or the model's home) or ``q0_deg`` (the start joint angles; the
+    target is placed where the scenario's start pose puts it).  ``joint_limits``:
+    ``"stop"`` (status ``joint_limit`` when a step would take a joint within
+    ``limit_margin_deg`` of a position limit) or ``"ignore"``; ``velocity_limits``:
+    ``"scale"`` (the whole joint velocity vector scaled to the model's limits) or
+    ``"ignore"``; ``damping`` and ``manipulability_threshold``: the damped least squares
+    (:class:`fsvs.robot.DampingRule`); ``substeps``: Runge-Kutta steps per ``dt``.
+    """
+
+    model: str = "ur5"
+    eMc: Pose = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    wMo: Optional[Pose] = None
+    q0_deg: Optional[tuple[float, ...]] = None
+    ik_seed_deg: Optional[tuple[float, ...]] = None
+    joint_limits: str = "stop"
+    limit_margin_deg: float = 0.0
+    velocity_limits: str = "scale"
+    damping: float = 0.05
+    manipulability_threshold: float = 0.01
+    substeps: int = 4
+
+
+@dataclass(frozen=True)
 class Scenario:
     """One validated simulated run.
 
@@ -127,6 +156,8 @@ class Scenario:
     adaptive_gain: Optional[tuple[float, float, float]] = None
     pose_source: str = "contour"
     correspondence: str = "estimated"
+    #: the camera on an arm (``[robot]``); None: the free-flying camera
+    robot: Optional[RobotSpec] = None
     source: str = "<dict>"
 
     @property

@@ -45,6 +45,7 @@ from .methods import (
     TARGET_SHAPE_KEYS,
 )
 from .model import Camera, ImageSpec, PathSpec, Scenario, Target
+from .robot import parse_robot
 from .schema import (
     ScenarioError,
     Table,
@@ -80,8 +81,9 @@ SCENARIO_KEYS = (
     "path",
     "image",
     "adaptive_gain",
+    "robot",
 )
-_TABLE_KEYS = ("camera", "target", "desired", "start", "noise", "path", "image", "adaptive_gain")
+_TABLE_KEYS = SCENARIO_KEYS[SCENARIO_KEYS.index("camera") :]
 _ADAPTIVE_GAIN_KEYS = ("at_zero", "at_infinity", "slope_at_zero")
 _CAMERA_KEYS = ("fx", "fy", "cx", "cy", "width", "height")
 _PATH_KEYS = (
@@ -538,6 +540,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         adaptive_gain=adaptive_gain,
         pose_source=pose_source,
         correspondence=correspondence,
+        robot=parse_robot(top),
         source=source,
     )
 

@@ -81,7 +81,7 @@ def path_sample(law: Any, evaluated: bool, n_points: int) -> tuple[Array, Array,
 
 def path_arrays(
     samples: Optional[list[tuple[Array, Array, bool]]], desired: Array
-) -> dict[str, Optional[npt.NDArray[Any]]]:
+) -> dict[str, Any]:
     """Path following: the per-sample (weights (2N,), desired twist (6,), bound flag) of a
     run as result arrays; ``desired`` is the (N, 2) desired contour."""
     if samples is None:

@@ -32,6 +32,9 @@ class Status(str, Enum):
     MAX_ITERATIONS = "max_iterations"
     TARGET_LOST = "target_lost"
     DIVERGED = "diverged"
+    #: on an arm (``[robot]``): a step would have crossed a joint position limit
+    #: (``docs/robot.md``); ``result.robot["joint_limit"]`` names the joint
+    JOINT_LIMIT = "joint_limit"
     #: campaigns only: the run raised before or while running (``docs/campaign.md``)
     ERROR = "error"
 
@@ -44,7 +47,14 @@ class Status(str, Enum):
 
 #: The statuses a simulation ends with, in the order of ``docs/scenarios.md``.
 STATUSES = tuple(
-    s.value for s in (Status.CONVERGED, Status.MAX_ITERATIONS, Status.TARGET_LOST, Status.DIVERGED)
+    s.value
+    for s in (
+        Status.CONVERGED,
+        Status.MAX_ITERATIONS,
+        Status.TARGET_LOST,
+        Status.DIVERGED,
+        Status.JOINT_LIMIT,
+    )
 )
 
 
@@ -162,6 +172,18 @@ class SimulationResult:
     #: ``at_zero``, ``at_infinity``, ``slope_at_zero`` and ``last_applied`` (the law's
     #: ``applied_gain`` at the last applied step, None before one).
     gain: Optional[Union[float, dict[str, Optional[float]]]] = None
+    #: on an arm (``docs/robot.md``): the model, the joint-limit stop (None, or the joint,
+    #: its side and limit), the smallest margin to a position limit, the joint path length,
+    #: the smallest manipulability and how often the velocity limits scaled a step.
+    robot: Optional[dict[str, Any]] = None
+    #: on an arm: the joint angles at each sample (T x dof, rad) ...
+    joint_positions: Optional[Array] = None
+    #: ... the joint velocities commanded at each sample (T x dof, rad/s; zeros where none
+    #: was applied), the manipulability at each sample (T,) and the position limits
+    #: (dof x 2, rad: lower, upper).
+    joint_velocities: Optional[Array] = None
+    manipulability: Optional[Array] = None
+    joint_limits: Optional[Array] = None
     scenario: Optional[Scenario] = field(default=None, repr=False)
 
     @property
@@ -202,6 +224,10 @@ class SimulationResult:
             data["gain"] = {k: finite_or_none(v) for k, v in self.gain.items()}
         elif self.gain is not None:
             data["gain"] = finite_or_none(self.gain)
+        if self.robot is not None:
+            data["robot"] = {
+                k: (finite_or_none(v) if isinstance(v, float) else v) for k, v in self.robot.items()
+            }
         data["median_iteration_us"] = finite_or_none(self.median_iteration_us)
         return data
 
@@ -225,7 +251,16 @@ class SimulationResult:
             out["waypoint_index"] = self.waypoint_index
         if self.cosines is not None:
             out["cosines"] = self.cosines
-        for key in ("weights", "weight_frequencies", "desired_velocities", "bound_active"):
+        for key in (
+            "weights",
+            "weight_frequencies",
+            "desired_velocities",
+            "bound_active",
+            "joint_positions",
+            "joint_velocities",
+            "manipulability",
+            "joint_limits",
+        ):
             value = getattr(self, key)
             if value is not None:
                 out[key] = value

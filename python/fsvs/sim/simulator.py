@@ -18,8 +18,9 @@ One sample ``k`` (time ``k*dt``):
    and desired points with the true correspondence; stop ``converged`` below
    ``tolerance`` (path following: only once every waypoint is reached),
    ``diverged`` as documented in :class:`Simulator`;
-4. evaluate the law (timed), saturate, and integrate
-   ``cMo_{k+1} = inv(se3_exp(v*dt)) @ cMo_k``.
+4. evaluate the law (timed), saturate, and move the platform (:mod:`fsvs.sim.platform`):
+   ``cMo_{k+1} = inv(se3_exp(v*dt)) @ cMo_k``, or on an arm (``[robot]``) the joints
+   and the forward kinematics (a step that would cross a joint limit: ``joint_limit``).
 
 At a ``converged`` or ``max_iterations`` stop the law is evaluated once more at
 the final sample (so the last shift estimate is the one at the final pose), but
@@ -35,19 +36,13 @@ from typing import Any, Optional
 import numpy as np
 import numpy.typing as npt
 
-from .._fsvs import (
-    ContourRegistration,
-    contour_area,
-    pose_to_matrix,
-    project_points,
-)
+from .._fsvs import ContourRegistration, contour_area, pose_to_matrix, project_points
 from ..config.methods import CORRESPONDENCE_METHODS, REGISTERING_METHODS
 from ..config.model import Scenario
 from ..config.schema import ScenarioError
 from ..config.targets import TargetError, make_target, object_points
 from ..geometry import (
     about_target_normal,
-    integrate,
     inverse_depth_plane,
     invert_pose,
     plane_in_camera,
@@ -59,6 +54,7 @@ from ..geometry import (
 )
 from .laws import LAWS, build_law, method_error
 from .metrics import camera_path, path_arrays, path_sample, shift_summary
+from .platform import PlatformStop, make_platform
 from .progress import progress_bar
 from .result import Measurement, SimulationResult, Status, StepRecord, gain_record
 
@@ -83,7 +79,8 @@ class Simulator:
     ``diverged`` (error above :data:`DIVERGENCE_FACTOR` times the initial error,
     or growing at each of :data:`DIVERGENCE_GROWTH_STEPS` consecutive samples while
     above the initial error), ``max_iterations``; then a non-finite velocity, or
-    a ``ValueError`` from the core during a step, stops ``diverged``.
+    a ``ValueError`` from the core during a step, stops ``diverged``; on an arm, a step
+    that would cross a joint position limit stops ``joint_limit`` (``docs/robot.md``).
     """
 
     def __init__(self, scenario: Scenario) -> None:
@@ -168,6 +165,8 @@ class Simulator:
             assert scenario.start_cdMc is not None
             cdMc = pose_to_matrix(np.array(scenario.start_cdMc))
             self.start_cMo = invert_pose(cdMc) @ self.cdMo
+        #: what carries the camera: the free-flying camera, or the arm of [robot]
+        self.platform, self.start_cMo = make_platform(scenario, self.cdMo, self.start_cMo)
         self.offset = scenario.true_shift
         self.waypoint_matrices: Optional[Array] = None
         if scenario.path is not None:
@@ -360,8 +359,9 @@ class Simulator:
         return np.array(velocity, dtype=np.float64).reshape(6), elapsed
 
     def apply(self, velocity: npt.ArrayLike) -> Array:
-        """Integrate the (already saturated) screw for ``dt``; returns the new ``cMo``."""
-        self.cMo = integrate(self.cMo, velocity, self.scenario.dt)
+        """Move the platform by the (already saturated) screw for ``dt``; the new ``cMo``."""
+        twist = np.asarray(velocity, dtype=np.float64)
+        self.cMo = self.platform.move(self.cMo, twist, self.scenario.dt)
         self.k += 1
         return self.cMo
 
@@ -422,6 +422,7 @@ class Simulator:
         last_shift = -1
         last_gain: Optional[float] = None
         bar = progress_bar(s.max_iterations, s.name) if progress else None
+        self.platform.begin()
 
         while True:
             measurement = self.measure()
@@ -491,6 +492,9 @@ class Simulator:
                 break
             try:
                 self.apply(velocity)
+            except PlatformStop as stop:  # e.g. a joint position limit (docs/robot.md)
+                status, reason = stop.status, stop.reason
+                break
             except ValueError as err:
                 # e.g. a finite but huge angular velocity that the SE(3) exponential
                 # rejects: report it, never raise mid-run.
@@ -594,6 +598,7 @@ class Simulator:
             ),
             gain=gain_record(s, self._last_gain),
             scenario=s,
+            **self.platform.result_fields(),
         )
 
     def _applied_gain(self) -> Optional[float]:
