@@ -87,13 +87,22 @@ def _reproduce_snapshot(out: Path) -> dict[str, Any]:
     return runs
 
 
+def _robot_extra() -> bool:
+    import importlib.util
+
+    return all(importlib.util.find_spec(m) for m in ("pinocchio", "example_robot_data"))
+
+
 def test_reproduce_is_unchanged(tmp_path: Path) -> None:
     _fsvs("reproduce", "--out", str(tmp_path), "--quiet")
     got = _reproduce_snapshot(tmp_path)
     if WRITE:
+        assert _robot_extra(), "the stored runs include the arm's: install fsvs[robot] first"
         DATA.mkdir(parents=True, exist_ok=True)
         REPRODUCE.write_text(json.dumps(got, indent=1, sort_keys=True) + "\n")
     stored = json.loads(REPRODUCE.read_text())
+    if not _robot_extra():  # reproduce leaves the runs on an arm out (docs/robot.md)
+        stored = {name: run for name, run in stored.items() if "robot" not in run}
     assert sorted(got) == sorted(stored)
     _same(stored, got, "reproduce")
 

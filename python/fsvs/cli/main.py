@@ -26,6 +26,7 @@ from ..config.scenario import (
     with_method,
 )
 from ..config.schema import ScenarioError, read_scenario_dict
+from ..robot.model import robot_extra_installed
 from ..sim.result import SimulationResult
 from ..sim.simulator import simulate
 
@@ -56,6 +57,13 @@ _COMPARISONS: tuple[tuple[str, tuple[tuple[str, Optional[str], str], ...]], ...]
             ("paper-fig5-correspondence-free", None, "correspondence-free (Fig. 5)"),
         ),
     ),
+    (  # on an arm (docs/robot.md): IBVS stops at a joint limit
+        "compare-robot.png",
+        (
+            ("robot-panda-fig5-inplane135", "ibvs", "IBVS on the Panda (true correspondence)"),
+            ("robot-panda-fig5-inplane135", None, "straight-line on the Panda"),
+        ),
+    ),
 )
 
 
@@ -68,7 +76,11 @@ def summary_lines(result: SimulationResult) -> list[str]:
     """A short human-readable summary of a result (status, errors, path, shift)."""
     lines = [
         f"{result.name} ({result.method}): {result.status} after {result.iterations} iterations"
-        + (f" ({result.stop_reason})" if result.status in ("target_lost", "diverged") else ""),
+        + (
+            f" ({result.stop_reason})"
+            if result.status in ("target_lost", "diverged", "joint_limit")
+            else ""
+        ),
         f"  final feature RMS    {result.final_feature_rms:.3g} (normalized)",
         f"  final pose error     {result.final_translation_error_m:.3g} m, "
         f"{result.final_rotation_error_deg:.3g} deg",
@@ -85,6 +97,14 @@ def summary_lines(result: SimulationResult) -> list[str]:
         lines.append(
             f"  waypoints            {w['reached']}/{w['total']} reached, "
             f"max deviation from the path {float(w['max_path_deviation_m']):.4f} m"
+        )
+    if result.robot is not None:
+        r = result.robot
+        lines.append(
+            f"  arm                  {r['model']}: smallest limit margin "
+            f"{r['min_limit_margin_deg']:.1f} deg ({r['min_limit_margin_joint']}), joint path "
+            f"{r['joint_path_length_rad']:.3f} rad, smallest manipulability "
+            f"{r['min_manipulability']:.3g}"
         )
     lines.append(f"  median law time      {result.median_iteration_us:.1f} us per iteration")
     return lines
@@ -249,15 +269,23 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     results: dict[tuple[str, Optional[str]], SimulationResult] = {}
     folders: dict[tuple[str, Optional[str]], str] = {}
-    jobs: list[tuple[str, Optional[str]]] = [(name, None) for name in builtin_scenarios()]
-    for _, members in _COMPARISONS:
+    # the scenarios on an arm need the robot extra; without it they are left out (said so)
+    skipped = [
+        n
+        for n in builtin_scenarios()
+        if not robot_extra_installed() and load_scenario(builtin_scenario_path(n)).robot
+    ]
+    names = [name for name in builtin_scenarios() if name not in skipped]
+    comparisons = [c for c in _COMPARISONS if not any(m[0] in skipped for m in c[1])]
+    jobs: list[tuple[str, Optional[str]]] = [(name, None) for name in names]
+    for _, members in comparisons:
         for name, method, _ in members:
             if (name, method) not in jobs:
                 jobs.append((name, method))
     # Fig. 4 of every path-following run needs IBVS from the same start.
     following = [
         name
-        for name in builtin_scenarios()
+        for name in names
         if load_scenario(builtin_scenario_path(name)).method == "path-following"
     ]
     jobs.extend((name, "ibvs") for name in following if (name, "ibvs") not in jobs)
@@ -279,7 +307,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
                 f"({time.perf_counter() - started:.1f} s) -> {out / folder}/"
             )
     figures = []
-    for filename, members in _COMPARISONS:
+    for filename, members in comparisons:
         runs = [results[(name, method)] for name, method, _ in members]
         labels = [label for _, _, label in members]
         figures.append(compare_paths(runs, labels, out / filename))
@@ -323,8 +351,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     ]
     for key, result in results.items():
         lines.append(_report_row(result, folders[key]))
+    if skipped:
+        lines += ["", f"Not run (they need `pip install 'fsvs[robot]'`): {', '.join(skipped)}."]
+        if not args.quiet:
+            print(f"skipped (no robot extra: pip install 'fsvs[robot]'): {', '.join(skipped)}")
     lines += ["", "## Comparison figures", ""]
-    for (filename, members), path in zip(_COMPARISONS, figures):
+    for (filename, members), path in zip(comparisons, figures):
         title = " vs ".join(label for _, _, label in members)
         lines.append(f"- [{filename}]({path.name}): {title}")
     if fig4:
@@ -351,7 +383,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     # with pixel noise (paper-fig5-noise) ends at max_iterations by design (the feature
     # RMS stays at the noise level): it is reported with its final pose error.
     paper_runs = []
-    for name in builtin_scenarios():
+    for name in names:
         scenario = load_scenario(builtin_scenario_path(name))
         if scenario.method != "ibvs" and scenario.pixel_sigma == 0.0:
             paper_runs.append(results[(name, None)])

@@ -114,7 +114,7 @@ class RobotSpec:
     velocity_limits: str = "scale"
     damping: float = 0.05
     manipulability_threshold: float = 0.01
-    substeps: int = 4
+    substeps: int = 1
 
 
 @dataclass(frozen=True)

@@ -91,5 +91,5 @@ def parse_robot(top: Table) -> Optional[RobotSpec]:
             minimum=0.0,
             what="a positive manipulability (m^3) below which the damping acts",
         ),
-        substeps=table.integer("substeps", 4, minimum=1, maximum=100, what="an integer in 1..100"),
+        substeps=table.integer("substeps", 1, minimum=1, maximum=100, what="an integer in 1..100"),
     )

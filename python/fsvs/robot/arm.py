@@ -74,7 +74,7 @@ class SimulatedArm:
         eye_in_hand: EyeInHand,
         q0: npt.ArrayLike,
         dt: float,
-        substeps: int = 4,
+        substeps: int = 1,
         position_limits: str = "stop",
         velocity_limits: bool = True,
         margin: float = 0.0,

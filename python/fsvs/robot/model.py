@@ -65,6 +65,13 @@ def import_pinocchio() -> Any:
     return pinocchio
 
 
+def robot_extra_installed() -> bool:
+    """Whether Pinocchio and example-robot-data are importable (the ``robot`` extra)."""
+    import importlib.util
+
+    return all(importlib.util.find_spec(m) is not None for m in ("pinocchio", "example_robot_data"))
+
+
 def _load_robot(name: str) -> Any:
     try:
         import example_robot_data

@@ -8,7 +8,8 @@ time in seconds; errors are the feature RMS in normalized image coordinates.
 
 :func:`save_figures` writes ``summary.png`` and one PNG per panel
 (``image_plane.png``, ``camera_path.png``, ``velocity.png``, ``error.png``, and
-``shift.png`` for correspondence-free runs).  :func:`fsvs.viz.paths.compare_paths` draws
+``shift.png`` for correspondence-free runs, ``joints.png`` on an arm,
+:func:`fsvs.viz.robot.plot_joints`).  :func:`fsvs.viz.paths.compare_paths` draws
 the camera paths of several results side by side (3D and top view).
 """
 
@@ -265,8 +266,12 @@ def _plot_metrics(ax: Axes, result: SimulationResult) -> None:
     data = result.to_dict()
     lines = []
     for key, value in data.items():
-        if isinstance(value, dict):
-            value = ", ".join(f"{k}={v}" for k, v in value.items())
+        if isinstance(value, dict):  # (lists: the robot's joint names and angles)
+            value = ", ".join(
+                f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                for k, v in value.items()
+                if not isinstance(v, list)
+            )
         elif isinstance(value, float):
             value = f"{value:.4g}"
         lines.append(f"{key}: {value}")
@@ -335,4 +340,8 @@ def save_figures(result: SimulationResult, out_dir: Union[str, Path]) -> list[Pa
         written.append(save_figure(figure, directory / "shift.png"))
     if result.weights is not None:
         written.append(plot_weights(result, directory / "weights.png"))
+    if result.joint_positions is not None:  # on an arm: the joints against their limits
+        from .robot import plot_joints
+
+        written.append(plot_joints(result, directory / "joints.png"))
     return written
