@@ -67,6 +67,10 @@ _COMPARISONS: tuple[tuple[str, tuple[tuple[str, Optional[str], str], ...]], ...]
 )
 
 
+def _on_arm(name: str) -> bool:
+    return load_scenario(builtin_scenario_path(name)).robot is not None
+
+
 def _error(message: str) -> int:
     print(f"fsvs: error: {message}", file=sys.stderr)
     return 2
@@ -269,13 +273,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     results: dict[tuple[str, Optional[str]], SimulationResult] = {}
     folders: dict[tuple[str, Optional[str]], str] = {}
-    # the scenarios on an arm need the robot extra; without it they are left out (said so)
-    skipped = [
-        n
-        for n in builtin_scenarios()
-        if not robot_extra_installed() and load_scenario(builtin_scenario_path(n)).robot
-    ]
-    names = [name for name in builtin_scenarios() if name not in skipped]
+    names = [n for n in builtin_scenarios() if robot_extra_installed() or not _on_arm(n)]
+    skipped = [n for n in builtin_scenarios() if n not in names]
     comparisons = [c for c in _COMPARISONS if not any(m[0] in skipped for m in c[1])]
     jobs: list[tuple[str, Optional[str]]] = [(name, None) for name in names]
     for _, members in comparisons:
