@@ -60,6 +60,7 @@ SUMMARY_COLUMNS = (
     "target_lost_rate",
     "diverged_rate",
     "max_iterations_rate",
+    "joint_limit_rate",
     "error_rate",
 )
 
@@ -94,9 +95,9 @@ class CampaignResult:
 
         ``success_rate`` and the ``*_rate`` columns are fractions of the method's runs
         (status ``converged``, ``target_lost``, ``diverged``, ``max_iterations``,
-        ``error``).  Medians and 95th percentiles (``numpy.percentile``, linear) of
-        the iterations, final errors, line deviation and path length are over the
-        converged runs only (NaN when none converged).
+        ``joint_limit`` (on an arm), ``error``).  Medians and 95th percentiles
+        (``numpy.percentile``, linear) of the iterations, final errors, line deviation
+        and path length are over the converged runs only (NaN when none converged).
         """
         rows = []
         for method in self.campaign.methods:
@@ -132,6 +133,7 @@ class CampaignResult:
                     "target_lost_rate": rate("target_lost"),
                     "diverged_rate": rate("diverged"),
                     "max_iterations_rate": rate("max_iterations"),
+                    "joint_limit_rate": rate("joint_limit"),
                     "error_rate": rate("error"),
                 }
             )
@@ -170,8 +172,9 @@ class CampaignResult:
             "| method | runs | success | 95 % interval | iterations median | iterations p95 | "
             "final translation error median (m) | final translation error p95 (m) | "
             "final rotation error median (deg) | line deviation median (m) | "
-            "path length median (m) | target lost | diverged | max iterations | error |",
-            "|---|" + "---:|" * 14,
+            "path length median (m) | target lost | diverged | max iterations | joint limit | "
+            "error |",
+            "|---|" + "---:|" * 15,
         ]
         for row in self.summary():
             cells = [
@@ -189,6 +192,7 @@ class CampaignResult:
                 _percent(row["target_lost_rate"]),
                 _percent(row["diverged_rate"]),
                 _percent(row["max_iterations_rate"]),
+                _percent(row["joint_limit_rate"]),
                 _percent(row["error_rate"]),
             ]
             lines.append("| " + " | ".join(cells) + " |")

@@ -14,6 +14,7 @@ Pinocchio is imported when a model is loaded, so the package imports without the
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -72,6 +73,21 @@ def robot_extra_installed() -> bool:
     return all(importlib.util.find_spec(m) is not None for m in ("pinocchio", "example_robot_data"))
 
 
+@functools.cache
+def _reduced_model(robot_name: str, tool_frame: str) -> Any:
+    """The Pinocchio model of ``robot_name`` with the joints that do not move
+    ``tool_frame`` locked at the reference configuration (parsed once per process: the
+    URDF takes about a second; the model is only read afterwards)."""
+    pin = import_pinocchio()
+    robot = _load_robot(robot_name)
+    full = robot.model
+    tool = full.frames[full.getFrameId(tool_frame)]
+    moving = set(full.supports[tool.parentJoint])
+    locked = [j for j in range(1, full.njoints) if j not in moving]
+    reference = np.array(robot.q0, dtype=np.float64)
+    return pin.buildReducedModel(full, locked, reference) if locked else full
+
+
 def _load_robot(name: str) -> Any:
     try:
         import example_robot_data
@@ -116,13 +132,7 @@ class ArmModel:
             )
         spec = MODELS[name]
         pin = import_pinocchio()
-        robot = _load_robot(spec.robot)
-        full = robot.model
-        tool = full.frames[full.getFrameId(spec.tool_frame)]
-        moving = set(full.supports[tool.parentJoint])
-        locked = [j for j in range(1, full.njoints) if j not in moving]
-        reference = np.array(robot.q0, dtype=np.float64)
-        model = pin.buildReducedModel(full, locked, reference) if locked else full
+        model = _reduced_model(spec.robot, spec.tool_frame)
         revolute = all(
             str(model.joints[j].shortname()).startswith("JointModelR")
             for j in range(1, model.njoints)
