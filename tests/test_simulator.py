@@ -601,7 +601,7 @@ def test_result_records_the_gain_as_applied() -> None:
 def test_status_is_a_str_enum_written_as_its_value() -> None:
     from fsvs.sim import STATUSES, Status
 
-    assert STATUSES == ("converged", "max_iterations", "target_lost", "diverged")
+    assert STATUSES == ("converged", "max_iterations", "target_lost", "diverged", "joint_limit")
     result = simulate(scenario_from_dict(make(max_iterations=5)))
     assert isinstance(result.status, Status) and result.status == "max_iterations"
     assert f"{result.status}" == str(result.status) == "max_iterations"
