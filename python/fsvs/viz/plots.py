@@ -262,16 +262,25 @@ def _plot_cosine(ax: Axes, result: SimulationResult) -> None:
         twin.yaxis.set_major_locator(MaxNLocator(integer=True))
 
 
+def _short(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, dict) and "joint" in value:  # a joint-limit stop
+        return f"{value['joint']} ({value.get('side', '')})"
+    return str(value)
+
+
 def _plot_metrics(ax: Axes, result: SimulationResult) -> None:
     data = result.to_dict()
     lines = []
     for key, value in data.items():
         if isinstance(value, dict):  # (lists: the robot's joint names and angles)
-            value = ", ".join(
-                f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
-                for k, v in value.items()
-                if not isinstance(v, list)
-            )
+            items = [(k, _short(v)) for k, v in value.items() if not isinstance(v, list)]
+            if len(items) > 4:  # the robot block: one line per item
+                lines.append(f"{key}:")
+                lines += [f"  {k}: {v}" for k, v in items]
+                continue
+            value = ", ".join(f"{k}={v}" for k, v in items)
         elif isinstance(value, float):
             value = f"{value:.4g}"
         lines.append(f"{key}: {value}")
