@@ -19,6 +19,7 @@ from .._fsvs import __version__
 from ..campaign.runner import JOURNAL_NAME
 from ..config.model import Scenario
 from ..config.scenario import (
+    builtin_on_arm,
     builtin_scenario_path,
     builtin_scenarios,
     load_scenario,
@@ -65,10 +66,6 @@ _COMPARISONS: tuple[tuple[str, tuple[tuple[str, Optional[str], str], ...]], ...]
         ),
     ),
 )
-
-
-def _on_arm(name: str) -> bool:
-    return load_scenario(builtin_scenario_path(name)).robot is not None
 
 
 def _error(message: str) -> int:
@@ -273,7 +270,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     results: dict[tuple[str, Optional[str]], SimulationResult] = {}
     folders: dict[tuple[str, Optional[str]], str] = {}
-    names = [n for n in builtin_scenarios() if robot_extra_installed() or not _on_arm(n)]
+    names = [n for n in builtin_scenarios() if robot_extra_installed() or not builtin_on_arm(n)]
     skipped = [n for n in builtin_scenarios() if n not in names]
     comparisons = [c for c in _COMPARISONS if not any(m[0] in skipped for m in c[1])]
     jobs: list[tuple[str, Optional[str]]] = [(name, None) for name in names]
@@ -457,6 +454,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
                 f"  {row['method']:22s} success {100.0 * row['success_rate']:5.1f} %  "
                 f"median iterations {median_it}  "
                 f"target lost {100.0 * row['target_lost_rate']:5.1f} %  "
+                f"joint limit {100.0 * row['joint_limit_rate']:5.1f} %  "
                 f"error {100.0 * row['error_rate']:5.1f} %  "
                 f"{sum(seconds) / max(len(seconds), 1):.3f} s per run"
             )

@@ -597,6 +597,11 @@ def builtin_scenarios() -> list[str]:
     return sorted(p.stem for p in _BUILTIN_DIR.glob("*.toml"))
 
 
+def builtin_on_arm(name: str) -> bool:
+    """Whether the built-in scenario ``name`` runs on an arm (``[robot]``: the robot extra)."""
+    return load_scenario(builtin_scenario_path(name)).robot is not None
+
+
 def builtin_scenario_path(name: str) -> Path:
     """Path of the built-in scenario ``name`` (with or without ``.toml``).
 
