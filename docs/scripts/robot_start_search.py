@@ -9,7 +9,7 @@ the free-flying camera from the same start.  Prints one line per start.
 
     python docs/scripts/robot_start_search.py        # needs pip install ".[robot]"
 
-About two minutes on one core.
+About 15 s on one core.
 """
 
 from __future__ import annotations
