@@ -28,6 +28,7 @@ PAPER = [
     "paper-fig4-path-following",
     "paper-fig5-correspondence-free",
     "paper-fig5-noise",
+    "robot-panda-fig5-inplane135",
 ]
 
 MINIMAL = """
@@ -189,7 +190,7 @@ BAD: list[tuple[str, Any, str, str]] = [
     ("unknown target key", lambda d: _set(d, "target.radius", 1.0), "target.radius", "unknown"),
     ("unknown desired key", lambda d: _set(d, "desired.cdMc", [0] * 6), "desired.cdMc", "cMo"),
     ("unknown noise key", lambda d: _set(d, "noise.sigma", 1.0), "noise.sigma", "pixel_sigma"),
-    ("unknown table", lambda d: _set(d, "robot.x", 1), "robot", "unknown key"),
+    ("unknown table", lambda d: _set(d, "gripper.x", 1), "gripper", "unknown key"),
     ("zero fx", lambda d: _set(d, "camera.fx", 0.0), "camera.fx", "positive focal length"),
     ("negative fy", lambda d: _set(d, "camera.fy", -5.0), "camera.fy", "positive"),
     ("string fx", lambda d: _set(d, "camera.fx", "800"), "camera.fx", "got string"),
