@@ -261,6 +261,19 @@ def test_limits_far_away_the_camera_path_is_the_free_flying_one(start: str) -> N
     assert arm_run.joint_positions.shape == (arm_run.iterations + 1, 6)
 
 
+def test_from_images_the_arm_sees_what_the_free_camera_sees() -> None:
+    """features = "image": the same renders at the same poses, so the same run."""
+    pytest.importorskip("cv2")
+    data = make(features="image", max_iterations=25, method="correspondence-free")
+    arm_run = simulate(scenario_from_dict(data))
+    free_data = copy.deepcopy(data)
+    del free_data["robot"]
+    free_run = simulate(scenario_from_dict(free_data))
+    assert arm_run.status == free_run.status and arm_run.iterations == free_run.iterations
+    np.testing.assert_allclose(arm_run.camera_positions, free_run.camera_positions, atol=1e-6)
+    np.testing.assert_allclose(arm_run.errors, free_run.errors, rtol=1e-6, atol=1e-9)
+
+
 def test_joint_limit_stop_names_the_joint(tmp_path: Path) -> None:
     scenario = with_method(load_scenario(builtin_scenario_path(ROBOT_SCENARIO)), "ibvs")
     result = simulate(scenario)
