@@ -164,11 +164,14 @@ def test_a_long_core_call_stops_on_ctrl_c(which: str) -> None:
     import signal
     import time
 
+    # the child gets SIGINT's default action even when this test runs in a background
+    # job (the shell ignores SIGINT there, and a child inherits that)
     proc = subprocess.Popen(
         [sys.executable, "-c", _LONG, which],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         assert proc.stdout is not None

@@ -1015,6 +1015,8 @@ impl ContourRegistration {
         let mut iterations = 0;
         let mut last_accepted = false;
         for it in 0..=self.options.max_iterations {
+            // Ctrl-C from Python (a pass is O(N); up to 1000 iterations at 10⁶ points)
+            crate::interrupt::poll()?;
             let now = params(&r, &t)
                 .and_then(|(h, m)| self.pass(&h, TRACK_WINDOW, true).map(|p| (p, h, m)));
             let cost = now.as_ref().map_or(f64::INFINITY, |(p, _, _)| p.cost);

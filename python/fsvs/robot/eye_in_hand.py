@@ -36,7 +36,9 @@ def velocity_twist_matrix(aMb: npt.ArrayLike) -> Array:
     """
     m = np.asarray(aMb, dtype=np.float64)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-        raise ValueError(f"aMb: expected a finite 4x4 rigid transform, got shape {m.shape}")
+        raise RobotModelError(
+            "aMb", f"aMb: expected a finite 4x4 rigid transform, got shape {m.shape}"
+        )
     rotation, t = m[:3, :3], m[:3, 3]
     skew = np.array([[0.0, -t[2], t[1]], [t[2], 0.0, -t[0]], [-t[1], t[0], 0.0]])
     twist = np.zeros((6, 6))
