@@ -9,9 +9,10 @@ desired[m] <-> current[(m + s) % N]).
 
 from __future__ import annotations
 
+import copy
 import math
 import os
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 from hypothesis import settings
@@ -272,3 +273,15 @@ def tilted_view(
 def circular_distance(a: float, b: float, n: int) -> float:
     d = (a - b) % n
     return min(d, n - d)
+
+
+def scenario_with(base: dict, **changes: Any) -> dict:
+    """A deep copy of the scenario dict ``base`` with ``changes``: a dict value updates
+    the table of that name, any other value replaces the key."""
+    data = copy.deepcopy(base)
+    for key, value in changes.items():
+        if isinstance(value, dict) and isinstance(data.get(key), dict):
+            data[key].update(value)
+        else:
+            data[key] = value
+    return data

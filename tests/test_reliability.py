@@ -10,7 +10,6 @@ is exercised from outside only: laws are wrapped, never patched inside.
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 import os
@@ -23,6 +22,7 @@ from typing import Any, Callable
 import fsvs
 import numpy as np
 import pytest
+from conftest import scenario_with
 from fsvs.config import scenario_from_dict
 from fsvs.sim import STATUSES, Simulator, saturate, simulate
 from hypothesis import HealthCheck, given, settings
@@ -46,12 +46,7 @@ METHODS = ["ibvs", "fourier-ibvs", "correspondence-free", "straight-line", "path
 
 
 def make(**changes: Any) -> dict[str, Any]:
-    data = copy.deepcopy(BASE)
-    for key, value in changes.items():
-        if isinstance(value, dict) and isinstance(data.get(key), dict):
-            data[key].update(value)
-        else:
-            data[key] = value
+    data = scenario_with(BASE, **changes)
     if data["method"] == "path-following" and "path" not in data:
         data["path"] = {"waypoints": [[0.02, -0.01, -0.06, 2.0, -2.0, 8.0]]}
     return data

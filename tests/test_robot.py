@@ -22,6 +22,7 @@ import pytest
 pin = pytest.importorskip("pinocchio")
 pytest.importorskip("example_robot_data")
 
+from conftest import scenario_with  # noqa: E402
 from fsvs import pose_to_matrix  # noqa: E402
 from fsvs.config import (  # noqa: E402
     ScenarioError,
@@ -61,12 +62,7 @@ BASE: dict[str, Any] = {
 
 
 def make(**changes: Any) -> dict[str, Any]:
-    data = copy.deepcopy(BASE)
-    for key, value in changes.items():
-        if isinstance(value, dict) and isinstance(data.get(key), dict):
-            data[key].update(value)
-        else:
-            data[key] = value
+    data = scenario_with(BASE, **changes)
     return data
 
 

@@ -11,6 +11,7 @@ from typing import Any
 import fsvs
 import numpy as np
 import pytest
+from conftest import scenario_with
 from fsvs.config import (
     builtin_scenario_path,
     load_scenario,
@@ -44,12 +45,7 @@ BASE: dict[str, Any] = {
 
 
 def make(**changes: Any) -> dict[str, Any]:
-    data = copy.deepcopy(BASE)
-    for key, value in changes.items():
-        if isinstance(value, dict) and isinstance(data.get(key), dict):
-            data[key].update(value)
-        else:
-            data[key] = value
+    data = scenario_with(BASE, **changes)
     return data
 
 
