@@ -234,8 +234,8 @@ impl<T: Sample> Field<'_, T> {
                 let (fx, fy) = (x - xi as f64, y - yi as f64);
                 let (r0, r1) = (self.view.row(y0), self.view.row(y0 + 1));
                 let (a, b) = (&r0[x0..x0 + 2], &r1[x0..x0 + 2]);
-                let top = f64::from(a[0].to_f32()) * (1.0 - fx) + f64::from(a[1].to_f32()) * fx;
-                let bottom = f64::from(b[0].to_f32()) * (1.0 - fx) + f64::from(b[1].to_f32()) * fx;
+                let top = a[0].to_f64() * (1.0 - fx) + a[1].to_f64() * fx;
+                let bottom = b[0].to_f64() * (1.0 - fx) + b[1].to_f64() * fx;
                 return top * (1.0 - fy) + bottom * fy;
             }
         }
@@ -254,11 +254,8 @@ impl<T: Sample> Field<'_, T> {
         let Some(s) = self.view.data.get(at..at + stride + 2) else {
             return self.sample(x, y);
         };
-        let (a0, a1) = (f64::from(s[0].to_f32()), f64::from(s[1].to_f32()));
-        let (b0, b1) = (
-            f64::from(s[stride].to_f32()),
-            f64::from(s[stride + 1].to_f32()),
-        );
+        let (a0, a1) = (s[0].to_f64(), s[1].to_f64());
+        let (b0, b1) = (s[stride].to_f64(), s[stride + 1].to_f64());
         let top = a0 * (1.0 - fx) + a1 * fx;
         let bottom = b0 * (1.0 - fx) + b1 * fx;
         top * (1.0 - fy) + bottom * fy
@@ -428,9 +425,12 @@ impl<T: Sample> Field<'_, T> {
 
     /// One integral step at `p`: the unit gradient `n` (none weaker than `floor`:
     /// `p` stays), the offset `t` of [`Self::integral_offset`], and `p + t·n` when
-    /// `|t| ≤ 0.5`. Away from the image border the pixels around `p` are read once
-    /// into `patch` (kept for the next step when it covers its point).
-    #[inline]
+    /// `|t| ≤ 0.5`, where the offset is divided by the slope `κ = a(−w) − a(w)` of
+    /// `t` as a function of the edge position (one Newton step on `t = 0`: the profile
+    /// at the window's ends, clamped to `[½, 1]`; 1 for a sharp edge, whose offset is
+    /// exact without it). Away from the image border the pixels around `p` are read
+    /// once into `patch` (kept for the next step when it covers its point).
+    #[inline(always)]
     fn integral_move(
         &self,
         p: Point2,
@@ -449,11 +449,21 @@ impl<T: Sample> Field<'_, T> {
         if n[0] * n[0] + n[1] * n[1] <= 0.25 {
             return p;
         }
-        let t = if inside {
-            patch.integral_offset(p, n, dark, bright)
+        const W: f64 = PROFILE_HALF;
+        let (lo, hi) = ([p[0] - W * n[0], p[1] - W * n[1]], [p[0] + W * n[0], p[1] + W * n[1]]);
+        let (t, ends) = if inside {
+            (
+                patch.integral_offset(p, n, dark, bright),
+                patch.sample(lo) - patch.sample(hi),
+            )
         } else {
-            self.integral_offset(p, n, dark, bright)
+            (
+                self.integral_offset(p, n, dark, bright),
+                self.sample(lo[0], lo[1]) - self.sample(hi[0], hi[1]),
+            )
         };
+        // κ = a(−w) − a(w) = (I(−w) − I(w))/(dark − bright)
+        let t = t / (ends / (dark - bright)).clamp(0.5, 1.0);
         if t.abs() <= 0.5 {
             [p[0] + t * n[0], p[1] + t * n[1]]
         } else {
@@ -627,7 +637,7 @@ impl Patch {
 
     /// Reads the patch around `p` unless it holds it already; false near the image
     /// border (no patch).
-    #[inline]
+    #[inline(always)]
     fn load<T: Sample>(&mut self, field: &Field<'_, T>, p: Point2) -> bool {
         if !(p[0] >= 2.0 && p[1] >= 2.0) {
             self.valid = false;
@@ -645,7 +655,7 @@ impl Patch {
         for (r, out) in self.v.chunks_exact_mut(6).enumerate() {
             let row = &field.view.row(oy + r)[ox..ox + 6];
             for (o, s) in out.iter_mut().zip(row) {
-                *o = f64::from(s.to_f32());
+                *o = s.to_f64();
             }
         }
         (self.ox, self.oy, self.valid) = (ox, oy, true);
@@ -659,7 +669,7 @@ impl Patch {
     /// over the rows `r = 1…4` with
     /// `wy = [3(1 − fy), 10(1 − fy) + 3fy, 3(1 − fy) + 10fy, 3fy]`, and `gy` the
     /// same with rows and columns swapped (the same gradient up to rounding).
-    #[inline]
+    #[inline(always)]
     fn gradient(&self, p: Point2) -> [f64; 2] {
         let (xi, yi) = (p[0] as i64, p[1] as i64);
         let (fx, fy) = (p[0] - xi as f64, p[1] - yi as f64);
@@ -676,11 +686,25 @@ impl Patch {
         [sx / 32.0, sy / 32.0]
     }
 
+    /// The bilinear image at `q`, within 2 pixels of the point the patch was loaded
+    /// for ([`Field::sample`]).
+    #[inline]
+    fn sample(&self, q: Point2) -> f64 {
+        let (qx, qy) = (q[0] - self.ox as f64, q[1] - self.oy as f64);
+        let ((xf, xi), (yf, yi)) = (floor_small(qx), floor_small(qy));
+        let (fx, fy) = (qx - xf, qy - yf);
+        let at = ((6 * yi + xi).clamp(0, 28)) as usize;
+        let c = &self.v[at..at + 8];
+        let top = c[0] * (1.0 - fx) + c[1] * fx;
+        let bottom = c[6] * (1.0 - fx) + c[7] * fx;
+        top * (1.0 - fy) + bottom * fy
+    }
+
     /// [`profile_offset`] from the patch, without branches: the cuts of both axes
     /// (3 each, the missing ones at `W`) sorted by a 6-input network, then the 7
     /// pieces between `−W`, the cuts and `W`, each in the cell of its middle (the
     /// empty pieces at `W` add nothing). The same integral up to rounding.
-    #[inline]
+    #[inline(always)]
     fn integral_offset(&self, p: Point2, n: Point2, dark: f64, bright: f64) -> f64 {
         const W: f64 = PROFILE_HALF;
         let mut cuts = [W; 6];
@@ -782,6 +806,104 @@ fn sort6(v: [f64; 6]) -> [f64; 6] {
     cmp!(b, c);
     cmp!(d, e);
     [a, b, c, d, e, f]
+}
+
+/// The integral step ([`Field::integral_move`]) of every usable vertex; on x86-64
+/// with AVX2 the same code compiled for it (the integral's passes over its 8 pieces
+/// in 4-wide vectors; no fused multiply-adds, so the same results bit for bit).
+fn integral_pass<T: Sample>(
+    field: &Field<'_, T>,
+    points: &mut [Point2],
+    usable: &[bool],
+    floor: f64,
+    dark: f64,
+    bright: f64,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { integral_pass_avx2(field, points, usable, floor, dark, bright) };
+            return;
+        }
+    }
+    integral_pass_body(field, points, usable, floor, dark, bright);
+}
+
+/// [`integral_pass`] compiled with AVX2.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn integral_pass_avx2<T: Sample>(
+    field: &Field<'_, T>,
+    points: &mut [Point2],
+    usable: &[bool],
+    floor: f64,
+    dark: f64,
+    bright: f64,
+) {
+    integral_pass_body(field, points, usable, floor, dark, bright);
+}
+
+#[inline(always)]
+fn integral_pass_body<T: Sample>(
+    field: &Field<'_, T>,
+    points: &mut [Point2],
+    usable: &[bool],
+    floor: f64,
+    dark: f64,
+    bright: f64,
+) {
+    let mut patch = Patch::new();
+    for (p, &u) in points.iter_mut().zip(usable) {
+        if u {
+            *p = field.integral_move(*p, &mut patch, floor, dark, bright);
+        }
+    }
+}
+
+/// `count` points uniformly spaced in arc length along the closed polyline `points`,
+/// from its first vertex (`contour::resample`'s rule, the segment lengths by a square
+/// root instead of `hypot`: the coordinates are small); `None` for a degenerate one.
+fn resample_closed(points: &[Point2], count: usize) -> Option<Vec<Point2>> {
+    let m = points.len();
+    if m < contour::MIN_POINTS || count < contour::MIN_POINTS {
+        return None;
+    }
+    if !points.iter().all(|p| p[0].is_finite() && p[1].is_finite()) {
+        return None;
+    }
+    let length = |i: usize| {
+        let (a, b) = (points[i], points[(i + 1) % m]);
+        let d = [b[0] - a[0], b[1] - a[1]];
+        (d[0] * d[0] + d[1] * d[1]).sqrt()
+    };
+    let lengths: Vec<f64> = (0..m).map(length).collect();
+    let perimeter: f64 = lengths.iter().sum();
+    if !(perimeter > 0.0) {
+        return None;
+    }
+    let step = perimeter / count as f64;
+    let (mut i, mut start, mut len) = (0usize, 0.0, lengths[0]);
+    let mut out = Vec::with_capacity(count);
+    for j in 0..count {
+        let target = j as f64 * step;
+        while i + 1 < m && start + len < target {
+            start += len;
+            i += 1;
+            len = lengths[i];
+        }
+        let (a, b) = (points[i], points[(i + 1) % m]);
+        let t = if len > 0.0 {
+            ((target - start) / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        out.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+    }
+    Some(out)
 }
 
 /// `points` without the vertices that repeat their successor (closed, 1e-6 pixels).
@@ -1030,19 +1152,12 @@ impl ContourExtractor {
                         })
                         .sum();
                     let count = ((perimeter / spacing).round() as usize).max(8);
-                    points = contour::resample(&kept, count).map_err(|e| {
-                        ImageError::NoContour(format!("the target contour is degenerate: {e}"))
+                    points = resample_closed(&kept, count).ok_or_else(|| {
+                        ImageError::NoContour("the target contour is degenerate".to_string())
                     })?;
                     usable = vec![true; points.len()];
                 }
-                // the two steps of each vertex in turn (a vertex's steps depend on
-                // nothing but its own position)
-                for (p, &u) in points.iter_mut().zip(&usable) {
-                    if u {
-                        let q = field.integral_move(*p, &mut patch, floor, dark, bright);
-                        *p = field.integral_move(q, &mut patch, floor, dark, bright);
-                    }
-                }
+                integral_pass(&field, &mut points, &usable, floor, dark, bright);
                 if let Some(spacing) = o.spacing {
                     if o.contour_sigma > 0.0 {
                         self.smooth_closed(&mut points, o.contour_sigma / spacing);
@@ -1259,6 +1374,29 @@ mod tests {
             count / 20,
             out.boundary.len()
         );
+    }
+
+    #[test]
+    #[ignore]
+    fn extraction_accuracy() {
+        for blur in [0.0, 1.0, 2.0] {
+            let (mut sum, mut n, mut worst) = (0.0, 0usize, 0.0f64);
+            for k in 0..8 {
+                let f = k as f64;
+                let poly = blob(320.0 + 7.3 * f.sin(), 240.0 + 5.1 * (1.7 * f).cos(), 140.0 + 3.0 * f, 500 + 37 * k);
+                let ro = RenderOptions { blur_sigma: blur, ..Default::default() };
+                let image = render_polygons(&[&poly], 640, 480, &ro, None).unwrap();
+                let view = ImageView::contiguous(&image, 640, 480).unwrap();
+                let out = extract_outline(view, &ExtractOptions::default()).unwrap();
+                for &q in &out.points {
+                    let d = distance_to(&poly, q);
+                    sum += d * d;
+                    worst = worst.max(d);
+                }
+                n += out.points.len();
+            }
+            println!("blur {blur}: {:.5} px RMS, max {worst:.4}", (sum / n as f64).sqrt());
+        }
     }
 
     #[test]

@@ -66,6 +66,12 @@ impl ImageError {
 pub trait Sample: Copy + Send + Sync + 'static {
     /// The sample as a float.
     fn to_f32(self) -> f32;
+    /// The sample as an `f64` (the value of [`Self::to_f32`]; one conversion for the
+    /// integer types).
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self.to_f32())
+    }
     /// Whether every value of the type is finite (integers: always).
     const ALWAYS_FINITE: bool;
     /// Number of distinct values of an integer type (`u8`: 256, `u16`: 65536); 0 for floats.
@@ -87,6 +93,10 @@ impl Sample for u8 {
     #[inline(always)]
     fn to_f32(self) -> f32 {
         f32::from(self)
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
     }
     const ALWAYS_FINITE: bool = true;
     const LEVELS: usize = 256;
@@ -114,6 +124,10 @@ impl Sample for u16 {
     #[inline(always)]
     fn to_f32(self) -> f32 {
         f32::from(self)
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
     }
     const ALWAYS_FINITE: bool = true;
     const LEVELS: usize = 65536;
