@@ -250,12 +250,15 @@ impl<T: Sample> Field<'_, T> {
         let ((xf, xi), (yf, yi)) = (floor_small(x), floor_small(y));
         let (fx, fy) = (x - xf, y - yf);
         let stride = self.view.stride;
-        let at = yi as usize * stride + xi as usize;
-        let Some(s) = self.view.data.get(at..at + stride + 2) else {
+        let at = (yi as usize).wrapping_mul(stride).wrapping_add(xi as usize);
+        let below = at.wrapping_add(stride);
+        let (Some(&[a0, a1]), Some(&[b0, b1])) = (
+            self.view.data.get(at..at.wrapping_add(2)),
+            self.view.data.get(below..below.wrapping_add(2)),
+        ) else {
             return self.sample(x, y);
         };
-        let (a0, a1) = (s[0].to_f64(), s[1].to_f64());
-        let (b0, b1) = (s[stride].to_f64(), s[stride + 1].to_f64());
+        let (a0, a1, b0, b1) = (a0.to_f64(), a1.to_f64(), b0.to_f64(), b1.to_f64());
         let top = a0 * (1.0 - fx) + a1 * fx;
         let bottom = b0 * (1.0 - fx) + b1 * fx;
         top * (1.0 - fy) + bottom * fy
@@ -369,16 +372,8 @@ impl<T: Sample> Field<'_, T> {
         steps: usize,
     ) -> Option<f64> {
         // (small integers: through i32, the cheap conversion; the same values)
-        let t = |i: usize| (f64::from(i as i32) - f64::from(steps as i32)) * CROSSING_STEP;
-        let at = |i: usize| {
-            let (x, y) = (p[0] + t(i) * n[0], p[1] + t(i) * n[1]);
-            let v = if INSIDE {
-                self.sample_inside(x, y)
-            } else {
-                self.sample(x, y)
-            };
-            v - threshold
-        };
+        let s0 = f64::from(steps as i32);
+        let t = |i: usize| (f64::from(i as i32) - s0) * CROSSING_STEP;
         // interval i joins samples i and i + 1; intervals steps − 1 and steps are the
         // two nearest to 0, then steps − 1 − k and steps + k
         let found = |i: usize, a: f64, b: f64| {
@@ -389,17 +384,17 @@ impl<T: Sample> Field<'_, T> {
                 None
             }
         };
-        let (mut left, mut right) = (at(steps), 0.0);
-        let mut middle = left;
+        let mut left = self.profile_at::<INSIDE>(p, n, t(steps)) - threshold;
+        let (mut middle, mut right) = (left, 0.0);
         for k in 0..steps {
             let i = steps - 1 - k;
-            let a = at(i);
+            let a = self.profile_at::<INSIDE>(p, n, t(i)) - threshold;
             if let Some(t) = found(i, a, left) {
                 return Some(t);
             }
             left = a;
             let i = steps + k;
-            let b = at(i + 1);
+            let b = self.profile_at::<INSIDE>(p, n, t(i + 1)) - threshold;
             if k > 0 {
                 middle = right;
             }
@@ -409,6 +404,40 @@ impl<T: Sample> Field<'_, T> {
             right = b;
         }
         None
+    }
+
+    /// The bilinear image at `p + t·n` ([`Self::sample_inside`] when `INSIDE`).
+    #[inline(always)]
+    fn profile_at<const INSIDE: bool>(&self, p: Point2, n: Point2, t: f64) -> f64 {
+        let (x, y) = (p[0] + t * n[0], p[1] + t * n[1]);
+        if INSIDE {
+            self.sample_inside(x, y)
+        } else {
+            self.sample(x, y)
+        }
+    }
+
+    /// [`Patch::gradient`] at `p` read straight from the image (the 4×4 pixels
+    /// `⌊p⌋ − 1 … ⌊p⌋ + 2` it uses; the same values), or [`Self::gradient`] near the
+    /// image border.
+    #[inline(always)]
+    fn gradient_at(&self, p: Point2) -> [f64; 2] {
+        if p[0] >= 2.0 && p[1] >= 2.0 {
+            let (xi, yi) = (p[0] as i64, p[1] as i64);
+            let (x, y) = (xi as usize, yi as usize);
+            if x + 3 < self.w && y + 3 < self.h {
+                let mut v = [[0.0f64; 4]; 4];
+                for (r, out) in v.iter_mut().enumerate() {
+                    let row = &self.view.row(y - 1 + r)[x - 1..x + 3];
+                    for (o, s) in out.iter_mut().zip(row) {
+                        *o = s.to_f64();
+                    }
+                }
+                let (fx, fy) = (p[0] - xi as f64, p[1] - yi as f64);
+                return stencil_gradient(|r, c| v[r - 1][c - 1], fx, fy);
+            }
+        }
+        self.gradient(p)
     }
 
     /// The integral-of-the-profile offset along the unit normal `n` ([`profile_offset`]),
@@ -673,17 +702,7 @@ impl Patch {
     fn gradient(&self, p: Point2) -> [f64; 2] {
         let (xi, yi) = (p[0] as i64, p[1] as i64);
         let (fx, fy) = (p[0] - xi as f64, p[1] - yi as f64);
-        let (gx, gy) = (1.0 - fx, 1.0 - fy);
-        let v = |r: usize, c: usize| self.v[6 * r + c];
-        let weights = |f: f64, g: f64| [3.0 * g, 10.0 * g + 3.0 * f, 3.0 * g + 10.0 * f, 3.0 * f];
-        let (wx, wy) = (weights(fx, gx), weights(fy, gy));
-        let (mut sx, mut sy) = (0.0, 0.0);
-        for k in 0..4 {
-            let i = k + 1;
-            sx += wy[k] * (gx * (v(i, 3) - v(i, 1)) + fx * (v(i, 4) - v(i, 2)));
-            sy += wx[k] * (gy * (v(3, i) - v(1, i)) + fy * (v(4, i) - v(2, i)));
-        }
-        [sx / 32.0, sy / 32.0]
+        stencil_gradient(|r, c| self.v[6 * r + c], fx, fy)
     }
 
     /// The bilinear image at `q`, within 2 pixels of the point the patch was loaded
@@ -768,6 +787,22 @@ impl Patch {
         }
         (total - 2.0 * W * bright) / (dark - bright) - W
     }
+}
+
+/// [`Patch::gradient`]'s separable 4×4 stencil on the pixels `v(r, c)`, rows and
+/// columns `1..=4` (`⌊p⌋` is `(2, 2)`), at the fractions `fx`, `fy` of `p`.
+#[inline(always)]
+fn stencil_gradient(v: impl Fn(usize, usize) -> f64, fx: f64, fy: f64) -> [f64; 2] {
+    let (gx, gy) = (1.0 - fx, 1.0 - fy);
+    let weights = |f: f64, g: f64| [3.0 * g, 10.0 * g + 3.0 * f, 3.0 * g + 10.0 * f, 3.0 * f];
+    let (wx, wy) = (weights(fx, gx), weights(fy, gy));
+    let (mut sx, mut sy) = (0.0, 0.0);
+    for k in 0..4 {
+        let i = k + 1;
+        sx += wy[k] * (gx * (v(i, 3) - v(i, 1)) + fx * (v(i, 4) - v(i, 2)));
+        sy += wx[k] * (gy * (v(3, i) - v(1, i)) + fy * (v(4, i) - v(2, i)));
+    }
+    [sx / 32.0, sy / 32.0]
 }
 
 /// `(⌊v⌋, ⌊v⌋ as an integer)` for `|v| < 2³¹` without a library call or a saturating
@@ -1105,7 +1140,6 @@ impl ContourExtractor {
             let floor = 0.02 * (bright - dark);
             let fallback = geometric_normals(&points);
             let mut ok = vec![false; points.len()];
-            let mut patch = Patch::new();
             for (i, (p, q)) in points.iter_mut().zip(&boundary).enumerate() {
                 // at a pixel centre the bilinear gradient is that pixel's (the border
                 // pixels are inside the image: checked above)
@@ -1115,11 +1149,7 @@ impl ContourExtractor {
                     continue;
                 };
                 let first = [p[0] + t1 * n1[0], p[1] + t1 * n1[1]];
-                let g2 = if patch.load(&field, first) {
-                    patch.gradient(first)
-                } else {
-                    field.gradient(first)
-                };
+                let g2 = field.gradient_at(first);
                 let n2 = unit(g2, floor, n1);
                 match field.crossing(first, n2, threshold, 8) {
                     Some(t2) => {
