@@ -642,7 +642,8 @@ fn unit(g: [f64; 2], floor: f64, fallback: Point2) -> Point2 {
     }
 }
 
-/// The 6×6 pixels `⌊p⌋ − 2 … ⌊p⌋ + 3` (both axes) as `f64`, row-major: everything
+/// The 6×6 pixels `⌊p⌋ − 2 … ⌊p⌋ + 3` (both axes) as `f64`, row-major in rows of
+/// [`PATCH_STRIDE`] (the rows read 8 pixels, to `⌊p⌋ + 5`: whole vectors): everything
 /// an integral step at `p` reads (the Scharr stencils of the gradient's four pixels
 /// and the cells within 1.5 pixels of `p`).
 struct Patch {
@@ -650,8 +651,14 @@ struct Patch {
     oy: usize,
     /// Whether `v` holds the pixels (false: not loaded, or near the image border).
     valid: bool,
-    v: [f64; 36],
+    v: [f64; 6 * PATCH_STRIDE],
 }
+
+/// Row length of a [`Patch`].
+const PATCH_STRIDE: usize = 8;
+
+/// The largest cell index in a [`Patch`] (the cell's four pixels within it).
+const PATCH_LAST_CELL: usize = 4 * PATCH_STRIDE + 6;
 
 impl Patch {
     /// An empty patch.
@@ -660,7 +667,7 @@ impl Patch {
             ox: 0,
             oy: 0,
             valid: false,
-            v: [0.0; 36],
+            v: [0.0; 6 * PATCH_STRIDE],
         }
     }
 
@@ -673,7 +680,7 @@ impl Patch {
             return false;
         }
         let (x, y) = (p[0] as i64 as usize, p[1] as i64 as usize);
-        if x + 3 >= field.w || y + 3 >= field.h {
+        if x + PATCH_STRIDE - 2 > field.w || y + 3 >= field.h {
             self.valid = false;
             return false;
         }
@@ -681,10 +688,13 @@ impl Patch {
         if self.valid && (ox, oy) == (self.ox, self.oy) {
             return true;
         }
-        for (r, out) in self.v.chunks_exact_mut(6).enumerate() {
-            let row = &field.view.row(oy + r)[ox..ox + 6];
-            for (o, s) in out.iter_mut().zip(row) {
-                *o = s.to_f64();
+        for (r, out) in self.v.chunks_exact_mut(PATCH_STRIDE).enumerate() {
+            let row = &field.view.row(oy + r)[ox..];
+            if let (Ok(out), Some(Ok(row))) = (
+                <&mut [f64; PATCH_STRIDE]>::try_from(out),
+                row.get(..PATCH_STRIDE).map(<&[T; PATCH_STRIDE]>::try_from),
+            ) {
+                *out = row.map(|s| s.to_f64());
             }
         }
         (self.ox, self.oy, self.valid) = (ox, oy, true);
@@ -702,7 +712,7 @@ impl Patch {
     fn gradient(&self, p: Point2) -> [f64; 2] {
         let (xi, yi) = (p[0] as i64, p[1] as i64);
         let (fx, fy) = (p[0] - xi as f64, p[1] - yi as f64);
-        stencil_gradient(|r, c| self.v[6 * r + c], fx, fy)
+        stencil_gradient(|r, c| self.v[PATCH_STRIDE * r + c], fx, fy)
     }
 
     /// The bilinear image at `q`, within 2 pixels of the point the patch was loaded
@@ -712,10 +722,10 @@ impl Patch {
         let (qx, qy) = (q[0] - self.ox as f64, q[1] - self.oy as f64);
         let ((xf, xi), (yf, yi)) = (floor_small(qx), floor_small(qy));
         let (fx, fy) = (qx - xf, qy - yf);
-        let at = ((6 * yi + xi).clamp(0, 28)) as usize;
-        let c = &self.v[at..at + 8];
+        let at = ((PATCH_STRIDE as i64 * yi + xi).clamp(0, PATCH_LAST_CELL as i64)) as usize;
+        let c = &self.v[at..at + PATCH_STRIDE + 2];
         let top = c[0] * (1.0 - fx) + c[1] * fx;
-        let bottom = c[6] * (1.0 - fx) + c[7] * fx;
+        let bottom = c[PATCH_STRIDE] * (1.0 - fx) + c[PATCH_STRIDE + 1] * fx;
         top * (1.0 - fy) + bottom * fy
     }
 
@@ -768,16 +778,17 @@ impl Patch {
             fx[k] = qx - ix;
             fy[k] = qy - iy;
             // the cell's index in the patch, an exact small integer, in the low bits
-            cell[k] = (iy * 6.0 + ix) + MAGIC;
+            cell[k] = (iy * PATCH_STRIDE as f64 + ix) + MAGIC;
         }
         let (mut v00, mut bx, mut cy, mut e) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
         for k in 0..8 {
-            let at = (cell[k].to_bits() as u32 as usize).min(28);
-            let c = &self.v[at..at + 8];
-            v00[k] = c[0];
-            bx[k] = c[1] - c[0];
-            cy[k] = c[6] - c[0];
-            e[k] = c[7] - c[1] - c[6] + c[0];
+            let at = (cell[k].to_bits() as u32 as usize).min(PATCH_LAST_CELL);
+            let c = &self.v[at..at + PATCH_STRIDE + 2];
+            let (c0, c1, c2, c3) = (c[0], c[1], c[PATCH_STRIDE], c[PATCH_STRIDE + 1]);
+            v00[k] = c0;
+            bx[k] = c1 - c0;
+            cy[k] = c2 - c0;
+            e[k] = c3 - c1 - c2 + c0;
         }
         let mut total = 0.0;
         for k in 0..8 {
@@ -1445,7 +1456,7 @@ mod tests {
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
         for trial in 0..2000 {
-            let mut p = [3.0 + 9.0 * next(), 3.0 + 9.0 * next()];
+            let mut p = [3.0 + 7.0 * next(), 3.0 + 7.0 * next()];
             if trial % 7 == 0 {
                 p[trial % 2] = p[trial % 2].round();
             } else if trial % 11 == 0 {

@@ -185,24 +185,22 @@ impl LevelEstimator {
         self.counts.resize(T::LEVELS, 0);
         if T::LEVELS <= 256 {
             // four interleaved histograms: no store-to-load stall on runs of one value;
-            // a run of 16 equal samples (most of a rendered image, compared 16 at a
-            // time) is counted at once
+            // a run of 64 or 16 equal samples (most of a rendered image, compared 8
+            // at a time) is counted at once
             let mut part = [[0u32; 256]; 4];
             for y in 0..image.height() {
                 let row = image.row(y);
-                let mut chunks = row.chunks_exact(16);
-                for c in &mut chunks {
+                // 64 equal samples at once, else four runs of 16
+                let mut wide = row.chunks_exact(64);
+                for c in &mut wide {
                     if T::same_value(c) {
-                        part[0][c[0].index() & 255] += 16;
-                        continue;
-                    }
-                    for q in c.chunks_exact(4) {
-                        part[0][q[0].index() & 255] += 1;
-                        part[1][q[1].index() & 255] += 1;
-                        part[2][q[2].index() & 255] += 1;
-                        part[3][q[3].index() & 255] += 1;
+                        part[0][c[0].index() & 255] += 64;
+                    } else {
+                        c.chunks_exact(16).for_each(|c| count16(&mut part, c));
                     }
                 }
+                let mut chunks = wide.remainder().chunks_exact(16);
+                (&mut chunks).for_each(|c| count16(&mut part, c));
                 for v in chunks.remainder() {
                     part[0][v.index() & 255] += 1;
                 }
@@ -250,6 +248,22 @@ impl LevelEstimator {
         let dark = median_exact(&self.counts[..size], 0, cut, value);
         let bright = median_exact(&self.counts[..size], cut, size, value);
         finish(dark, bright, level)
+    }
+}
+
+/// Counts 16 samples into the four interleaved histograms `part` (at once when
+/// they are one value).
+#[inline(always)]
+fn count16<T: Sample>(part: &mut [[u32; 256]; 4], c: &[T]) {
+    if T::same_value(c) {
+        part[0][c[0].index() & 255] += 16;
+        return;
+    }
+    for q in c.chunks_exact(4) {
+        part[0][q[0].index() & 255] += 1;
+        part[1][q[1].index() & 255] += 1;
+        part[2][q[2].index() & 255] += 1;
+        part[3][q[3].index() & 255] += 1;
     }
 }
 

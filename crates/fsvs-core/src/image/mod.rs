@@ -107,16 +107,13 @@ impl Sample for u8 {
     #[inline]
     fn same_value(values: &[Self]) -> bool {
         let first = values.first().copied().unwrap_or(0);
-        // 16 bytes as two words against the first byte repeated
-        if let (Some(a), Some(b)) = (values.get(..8), values.get(8..16)) {
-            if let (Ok(a), Ok(b)) = (<[u8; 8]>::try_from(a), <[u8; 8]>::try_from(b)) {
-                if values.len() == 16 {
-                    let f = u64::from(first) * 0x0101_0101_0101_0101;
-                    return ((u64::from_le_bytes(a) ^ f) | (u64::from_le_bytes(b) ^ f)) == 0;
-                }
-            }
-        }
-        values.iter().fold(0u8, |diff, &v| diff | (v ^ first)) == 0
+        // 8 bytes at a time against the first byte repeated
+        let f = u64::from(first) * 0x0101_0101_0101_0101;
+        let mut words = values.chunks_exact(8);
+        let diff = (&mut words).fold(0u64, |diff, w| {
+            diff | <[u8; 8]>::try_from(w).map_or(u64::MAX, |a| u64::from_le_bytes(a) ^ f)
+        });
+        diff == 0 && words.remainder().iter().all(|&v| v == first)
     }
 }
 

@@ -114,13 +114,15 @@ impl RegionFinder {
     }
 
     /// [`Self::outer_borders`] of the pixels of `image` whose value satisfies
-    /// `inside`; the rows are scanned 16 samples at a time where they do not change.
+    /// `inside`; the rows are scanned 64 or 16 samples at a time where they do not
+    /// change.
     pub fn outer_borders_of<T: Sample>(
         &mut self,
         image: ImageView<'_, T>,
         inside: impl Fn(f32) -> bool + Copy,
     ) -> Vec<Border> {
         const CHUNK: usize = 16;
+        const WIDE: usize = 64;
         let (width, height) = (image.width(), image.height());
         self.runs.clear();
         self.row_start.clear();
@@ -130,7 +132,18 @@ impl RegionFinder {
             let mut x = 0;
             let mut state = false; // inside a run
             let mut x0 = 0;
+            // samples before `fine` are scanned by CHUNKs (a WIDE chunk there changes)
+            let mut fine = 0;
             while x < width {
+                // a WIDE chunk of one value in the current state: one test
+                if x >= fine && x + WIDE <= width {
+                    let chunk = &row[x..x + WIDE];
+                    if T::same_value(chunk) && inside(chunk[0].to_f32()) == state {
+                        x += WIDE;
+                        continue;
+                    }
+                    fine = x + WIDE;
+                }
                 // whole chunks in the current state (no early exit: vectorizable)
                 if x + CHUNK <= width {
                     let chunk = &row[x..x + CHUNK];
