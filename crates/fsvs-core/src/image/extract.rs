@@ -347,14 +347,15 @@ impl<T: Sample> Field<'_, T> {
     /// `t`. The intervals are visited from the middle outwards, each new one needing
     /// one new sample; where the whole segment is inside the image the samples skip
     /// the border handling (the same values).
+    #[inline(always)]
     fn crossing(&self, p: Point2, n: Point2, threshold: f64, steps: usize) -> Option<f64> {
         let steps = steps.min(MAX_CROSSING_STEPS);
         let reach = steps as f64 * CROSSING_STEP;
         let (rx, ry) = (reach * n[0].abs(), reach * n[1].abs());
         let inside = p[0] - rx >= 0.0
             && p[1] - ry >= 0.0
-            && p[0] + rx < (self.w - 1) as f64
-            && p[1] + ry < (self.h - 1) as f64;
+            && p[0] + rx < (self.w - 1) as i64 as f64
+            && p[1] + ry < (self.h - 1) as i64 as f64;
         if inside {
             self.crossing_with::<true>(p, n, threshold, steps)
         } else {
@@ -729,14 +730,16 @@ impl Patch {
         top * (1.0 - fy) + bottom * fy
     }
 
-    /// [`profile_offset`] from the patch, without branches: the cuts of both axes
-    /// (3 each, the missing ones at `W`) sorted by a 6-input network, then the 7
-    /// pieces between `−W`, the cuts and `W`, each in the cell of its middle (the
-    /// empty pieces at `W` add nothing). The same integral up to rounding.
+    /// [`profile_offset`] from the patch: the cuts of each axis (at most 3, in
+    /// increasing `t`, computed without branches), then the pieces between `−W`, the
+    /// cuts and `W` in increasing `t` (the two axes' cuts merged as they come), each
+    /// in the cell of its middle. The same integral up to rounding.
     #[inline(always)]
     fn integral_offset(&self, p: Point2, n: Point2, dark: f64, bright: f64) -> f64 {
         const W: f64 = PROFILE_HALF;
-        let mut cuts = [W; 6];
+        // per axis the cuts strictly inside the segment, then `W`
+        let mut cuts = [[W; 4]; 2];
+        let mut count = 0usize;
         for axis in 0..2 {
             let (pc, nc) = (p[axis], n[axis]);
             let a = nc.abs();
@@ -758,43 +761,39 @@ impl Patch {
             let dt = step * inv;
             for i in 0..3 {
                 let t = t0 + dt * i as f64;
-                cuts[3 * axis + i] = if t < W { t } else { W };
+                let inside = t < W;
+                cuts[axis][i] = if inside { t } else { W };
+                count += usize::from(inside);
             }
         }
-        let c = sort6(cuts);
-        // 8 pieces (the last one empty) in passes over arrays: the arithmetic passes
-        // vectorize, the cell reads are a gather
-        let b = [-W, c[0], c[1], c[2], c[3], c[4], c[5], W, W];
         let (px, py) = (p[0] - self.ox as f64, p[1] - self.oy as f64);
         let nxy = n[0] * n[1] / 12.0;
         const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵², as in floor_small
-        let (mut d, mut fx, mut fy, mut cell) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
-        for k in 0..8 {
-            d[k] = b[k + 1] - b[k];
-            let tm = 0.5 * (b[k] + b[k + 1]);
-            // patch coordinates of the middle: within 0.5 … 5.5 (|t| ≤ 1.5)
+        let (mut i, mut j) = (0usize, 0usize);
+        let (mut t0, mut total) = (-W, 0.0);
+        for _ in 0..=count {
+            // the next cut of either axis (`W` after the last one)
+            let (a, b) = (cuts[0][i & 3], cuts[1][j & 3]);
+            let take_x = a <= b;
+            let t1 = if take_x { a } else { b };
+            i += usize::from(take_x);
+            j += usize::from(!take_x);
+            let d = t1 - t0;
+            let tm = 0.5 * (t0 + t1);
+            // patch coordinates of the middle: within 0.5 … 4.5 (|t| ≤ 1.5)
             let (qx, qy) = (px + tm * n[0], py + tm * n[1]);
-            let (ix, iy) = (((qx - 0.5) + MAGIC) - MAGIC, ((qy - 0.5) + MAGIC) - MAGIC);
-            fx[k] = qx - ix;
-            fy[k] = qy - iy;
-            // the cell's index in the patch, an exact small integer, in the low bits
-            cell[k] = (iy * PATCH_STRIDE as f64 + ix) + MAGIC;
-        }
-        let (mut v00, mut bx, mut cy, mut e) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
-        for k in 0..8 {
-            let at = (cell[k].to_bits() as u32 as usize).min(PATCH_LAST_CELL);
+            let (rx, ry) = ((qx - 0.5) + MAGIC, (qy - 0.5) + MAGIC);
+            let (ix, iy) = (rx - MAGIC, ry - MAGIC);
+            let (fx, fy) = (qx - ix, qy - iy);
+            // the cell's index in the patch (exact small integers in the low bits)
+            let at = ((ry.to_bits() as u32 as usize) * PATCH_STRIDE
+                + (rx.to_bits() as u32 as usize))
+                .min(PATCH_LAST_CELL);
             let c = &self.v[at..at + PATCH_STRIDE + 2];
             let (c0, c1, c2, c3) = (c[0], c[1], c[PATCH_STRIDE], c[PATCH_STRIDE + 1]);
-            v00[k] = c0;
-            bx[k] = c1 - c0;
-            cy[k] = c2 - c0;
-            e[k] = c3 - c1 - c2 + c0;
-        }
-        let mut total = 0.0;
-        for k in 0..8 {
-            let dk = d[k];
-            total += dk
-                * (v00[k] + bx[k] * fx[k] + cy[k] * fy[k] + e[k] * (fx[k] * fy[k] + nxy * dk * dk));
+            let (bx, cy, e) = (c1 - c0, c2 - c0, c3 - c1 - c2 + c0);
+            total += d * (c0 + bx * fx + cy * fy + e * (fx * fy + nxy * d * d));
+            t0 = t1;
         }
         (total - 2.0 * W * bright) / (dark - bright) - W
     }
@@ -827,74 +826,9 @@ fn floor_small(v: f64) -> (f64, i64) {
     (r - MAGIC, i64::from(r.to_bits() as u32 as i32))
 }
 
-/// The 6 values sorted (an optimal 12-comparator network of branch-free
-/// `minsd`/`maxsd`; no NaN).
+/// The integral step ([`Field::integral_move`]) of every usable vertex.
 #[inline(always)]
-fn sort6(v: [f64; 6]) -> [f64; 6] {
-    let [mut a, mut b, mut c, mut d, mut e, mut f] = v;
-    macro_rules! cmp {
-        ($x:ident, $y:ident) => {
-            let (lo, hi) = if $x < $y { ($x, $y) } else { ($y, $x) };
-            $x = lo;
-            $y = hi;
-        };
-    }
-    cmp!(a, f);
-    cmp!(b, d);
-    cmp!(c, e);
-    cmp!(b, c);
-    cmp!(d, e);
-    cmp!(a, d);
-    cmp!(c, f);
-    cmp!(a, b);
-    cmp!(c, d);
-    cmp!(e, f);
-    cmp!(b, c);
-    cmp!(d, e);
-    [a, b, c, d, e, f]
-}
-
-/// The integral step ([`Field::integral_move`]) of every usable vertex; on x86-64
-/// with AVX2 the same code compiled for it (the integral's passes over its 8 pieces
-/// in 4-wide vectors; no fused multiply-adds, so the same results bit for bit).
 fn integral_pass<T: Sample>(
-    field: &Field<'_, T>,
-    points: &mut [Point2],
-    usable: &[bool],
-    floor: f64,
-    dark: f64,
-    bright: f64,
-) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { integral_pass_avx2(field, points, usable, floor, dark, bright) };
-            return;
-        }
-    }
-    integral_pass_body(field, points, usable, floor, dark, bright);
-}
-
-/// [`integral_pass`] compiled with AVX2.
-///
-/// # Safety
-/// The CPU must support AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn integral_pass_avx2<T: Sample>(
-    field: &Field<'_, T>,
-    points: &mut [Point2],
-    usable: &[bool],
-    floor: f64,
-    dark: f64,
-    bright: f64,
-) {
-    integral_pass_body(field, points, usable, floor, dark, bright);
-}
-
-#[inline(always)]
-fn integral_pass_body<T: Sample>(
     field: &Field<'_, T>,
     points: &mut [Point2],
     usable: &[bool],
@@ -1031,16 +965,48 @@ impl ContourExtractor {
                 &mut smoothed,
             );
             match ImageView::contiguous(&smoothed, w, h) {
-                Ok(view) => self.extract_work(Field { view, w, h }, options),
+                Ok(view) => self.extract_dispatch(Field { view, w, h }, options),
                 Err(e) => Err(e),
             }
         } else {
-            self.extract_work(Field { view: image, w, h }, options)
+            self.extract_dispatch(Field { view: image, w, h }, options)
         };
         self.smoothed = smoothed;
         result
     }
 
+    /// [`Self::extract_work`]; on x86-64 with AVX2 the same code compiled for it
+    /// (shorter vector code; no fused multiply-adds, so the same results bit for bit).
+    fn extract_dispatch<T: Sample>(
+        &mut self,
+        field: Field<'_, T>,
+        o: &ExtractOptions,
+    ) -> Result<Outline, ImageError> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above).
+                return unsafe { self.extract_avx2(field, o) };
+            }
+        }
+        self.extract_work(field, o)
+    }
+
+    /// [`Self::extract_work`] compiled with AVX2.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn extract_avx2<T: Sample>(
+        &mut self,
+        field: Field<'_, T>,
+        o: &ExtractOptions,
+    ) -> Result<Outline, ImageError> {
+        self.extract_work(field, o)
+    }
+
+    #[inline(always)]
     fn extract_work<T: Sample>(
         &mut self,
         field: Field<'_, T>,

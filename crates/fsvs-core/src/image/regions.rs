@@ -116,6 +116,7 @@ impl RegionFinder {
     /// [`Self::outer_borders`] of the pixels of `image` whose value satisfies
     /// `inside`; the rows are scanned 64 or 16 samples at a time where they do not
     /// change.
+    #[inline(always)]
     pub fn outer_borders_of<T: Sample>(
         &mut self,
         image: ImageView<'_, T>,
