@@ -1117,6 +1117,9 @@ impl ContourExtractor {
             let floor = 0.02 * (bright - dark);
             let fallback = geometric_normals(&points);
             let mut ok = vec![false; points.len()];
+            // re-sampled before the integral steps: the crossings only place the
+            // vertices within the steps' reach, and one search does
+            let once = o.refinement == Refinement::Integral && o.spacing.is_some();
             for (i, (p, q)) in points.iter_mut().zip(&boundary).enumerate() {
                 // at a pixel centre the bilinear gradient is that pixel's (the border
                 // pixels are inside the image: checked above)
@@ -1126,6 +1129,11 @@ impl ContourExtractor {
                     continue;
                 };
                 let first = [p[0] + t1 * n1[0], p[1] + t1 * n1[1]];
+                if once {
+                    *p = first;
+                    ok[i] = true;
+                    continue;
+                }
                 let g2 = field.gradient_at(first);
                 let n2 = unit(g2, floor, n1);
                 match field.crossing(first, n2, threshold, 8) {
