@@ -892,21 +892,23 @@ fn drop_duplicates(points: &mut Vec<Point2>) {
     if n < 2 {
         return;
     }
-    let keep: Vec<bool> = (0..n)
-        .map(|i| {
-            let (a, b) = (points[i], points[(i + 1) % n]);
-            {
-                let d = [a[0] - b[0], a[1] - b[1]];
-                d[0] * d[0] + d[1] * d[1] > 1e-12
-            }
-        })
-        .collect();
-    let mut k = 0;
-    points.retain(|_| {
-        let r = keep[k];
-        k += 1;
-        r
-    });
+    let distinct = |a: Point2, b: Point2| {
+        let d = [a[0] - b[0], a[1] - b[1]];
+        d[0] * d[0] + d[1] * d[1] > 1e-12
+    };
+    // in place: vertex i is compared with vertex i + 1 before either moves (the
+    // write position never passes the read one), the last with the first as it was
+    let first = points[0];
+    let mut kept = 0;
+    for i in 0..n {
+        let next = if i + 1 < n { points[i + 1] } else { first };
+        let p = points[i];
+        if distinct(p, next) {
+            points[kept] = p;
+            kept += 1;
+        }
+    }
+    points.truncate(kept);
 }
 
 /// The contour's geometric normals from `p[i+2] − p[i−2]`.
@@ -1160,11 +1162,16 @@ impl ContourExtractor {
                         points.clone()
                     };
                     drop_duplicates(&mut kept);
-                    let perimeter: f64 = (0..kept.len())
-                        .map(|i| {
-                            let (a, b) = (kept[i], kept[(i + kept.len() - 1) % kept.len()]);
-                            ((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1])).sqrt()
-                        })
+                    let length = |a: Point2, b: Point2| {
+                        ((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1])).sqrt()
+                    };
+                    // the closing segment first, then the others in order
+                    let closing = match (kept.first(), kept.last()) {
+                        (Some(&a), Some(&b)) => length(a, b),
+                        _ => 0.0,
+                    };
+                    let perimeter: f64 = std::iter::once(closing)
+                        .chain(kept.windows(2).map(|w| length(w[1], w[0])))
                         .sum();
                     let count = ((perimeter / spacing).round() as usize).max(8);
                     points = resample_closed(&kept, count).ok_or_else(|| {
@@ -1215,6 +1222,7 @@ impl ContourExtractor {
     /// vertices, in the Fourier domain: `Z_k ← Z_k·exp(−½(2πkσ/n)²)`. The two differ
     /// by the aliasing of the sampled kernel near the vertex rate (the gain at
     /// `k = n/2`: 0.014 instead of 0.007 for σ = 1), well below 10⁻³ pixels here.
+    #[inline(always)]
     fn smooth_closed(&mut self, points: &mut [Point2], sigma: f64) {
         let n = points.len();
         if n == 0 {
