@@ -118,14 +118,16 @@ def contour_pixels(
     5. Refinement (``refine``): every boundary pixel is moved along the image
        gradient (Scharr, bilinear) to the nearest crossing of the mid-level on the
        bilinear interpolation of the image (profile sampled every 1/8 pixel, 2.5
-       pixels either side), twice (the second time from the first estimate with
-       its own gradient).  Where the gradient is too weak the contour's own normal
-       is used; a vertex without a crossing keeps its pixel position.  With
-       ``method = "integral"`` (the default) two more steps place each vertex by
-       the integral of the normalized edge profile over 1.5 pixels either side,
-       which removes most of the bias of the linear interpolation on sharp edges
+       pixels either side); with ``method = "crossing"`` or ``spacing = None`` a
+       second time (from the first estimate with its own gradient).  Where the
+       gradient is too weak the contour's own normal is used; a vertex without a
+       crossing keeps its pixel position.  With ``method = "integral"`` (the
+       default) one more step places each vertex by the integral of the
+       normalized edge profile over 1.5 pixels either side, divided by the
+       profile's drop across that window (a Newton step: 1 on a sharp edge), which
+       removes most of the bias of the linear interpolation on sharp edges
        (``docs/images.md``); ``"crossing"`` stops after the crossings.  For the
-       integral steps the crossings are first re-sampled every ``spacing`` pixels
+       integral step the crossings are first re-sampled every ``spacing`` pixels
        along the contour (so that the vertices do not depend on which pixels the
        threshold selected), and afterwards the vertices are smoothed along the
        contour by a Gaussian of ``contour_sigma`` pixels (the vertex-to-vertex

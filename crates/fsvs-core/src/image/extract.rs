@@ -13,13 +13,17 @@
 //!    [`ImageError::BorderContact`].
 //! 5. Refinement: each border pixel moves along the image gradient `g` (Scharr/32,
 //!    bilinear) to the mid-level crossing nearest to it on the bilinear image
-//!    (profile every 1/8 pixel over ±2.5 pixels, then again over ±1 pixel from the
-//!    first estimate). With [`Refinement::Integral`] the crossings are re-sampled
-//!    every `spacing` pixels by arc length and two steps then place each vertex at
-//!    `t_e = ∫_{−w}^{w} a(t) dt − w` along `g`, `a = (I − bright)/(dark − bright)`,
-//!    `w = 1.5` pixels (exact for a straight edge blurred by any symmetric kernel;
-//!    the integral of the bilinear image is computed exactly, cell by cell),
-//!    and a Gaussian of `contour_sigma` pixels along the contour (circular: a
+//!    (profile every 1/8 pixel over ±2.5 pixels; with [`Refinement::Crossing`], or
+//!    without a `spacing`, then again over ±1 pixel from the first estimate). With
+//!    [`Refinement::Integral`] the crossings are re-sampled every `spacing` pixels
+//!    by arc length and one step then places each vertex at
+//!    `t_e = (∫_{−w}^{w} a(t) dt − w)/κ` along `g`, `a = (I − bright)/(dark − bright)`,
+//!    `w = 1.5` pixels (exact for a straight edge blurred by any symmetric kernel
+//!    whose profile is flat at ±w; the integral of the bilinear image is computed
+//!    exactly, cell by cell), `κ = a(−w) − a(w)` clamped to `[½, 1]` (a Newton step:
+//!    the slope of the offset in the edge position, 1 for a sharp edge; for a
+//!    blurred one it replaces the second step of before and lands nearer the fixed
+//!    point), and a Gaussian of `contour_sigma` pixels along the contour (circular: a
 //!    direct convolution up to 4 vertices of σ, else in the Fourier domain,
 //!    `ContourExtractor::smooth_closed`) removes the vertex-to-vertex ripple.
 //! 6. Orientation: positive shoelace area in pixel coordinates, first vertex kept.
@@ -28,9 +32,12 @@
 //! reflects at the border (OpenCV's `BORDER_REFLECT_101`).
 //!
 //! Cost (640×480, a target of about 150 px radius: 888 border pixels, 1970
-//! vertices): the levels and the region scan count runs of 16 equal samples at
-//! once; each integral step reads the 6×6 pixels around its vertex once
-//! (`Patch`, shared by the vertex's two steps) and integrates without branches.
+//! vertices; about 3.8 M instructions): the levels and the region scan skip runs of
+//! 64 or 16 equal samples at once; each integral step reads the 6×8 pixels around
+//! its vertex once (`Patch`, kept while the next vertex needs the same ones) and
+//! walks the pieces of the segment in order. On x86-64 with AVX2 (detected at run
+//! time) the whole extraction is the same code compiled for AVX2: the same results
+//! bit for bit (no fused multiply-adds), fewer instructions.
 
 use num_complex::Complex64;
 use rustfft::FftPlanner;
@@ -348,7 +355,14 @@ impl<T: Sample> Field<'_, T> {
     /// one new sample; where the whole segment is inside the image the samples skip
     /// the border handling (the same values).
     #[inline(always)]
-    fn crossing(&self, p: Point2, n: Point2, threshold: f64, steps: usize) -> Option<f64> {
+    fn crossing(
+        &self,
+        p: Point2,
+        n: Point2,
+        threshold: f64,
+        steps: usize,
+        at_p: Option<f64>,
+    ) -> Option<f64> {
         let steps = steps.min(MAX_CROSSING_STEPS);
         let reach = steps as f64 * CROSSING_STEP;
         let (rx, ry) = (reach * n[0].abs(), reach * n[1].abs());
@@ -357,9 +371,9 @@ impl<T: Sample> Field<'_, T> {
             && p[0] + rx < (self.w - 1) as i64 as f64
             && p[1] + ry < (self.h - 1) as i64 as f64;
         if inside {
-            self.crossing_with::<true>(p, n, threshold, steps)
+            self.crossing_with::<true>(p, n, threshold, steps, at_p)
         } else {
-            self.crossing_with::<false>(p, n, threshold, steps)
+            self.crossing_with::<false>(p, n, threshold, steps, at_p)
         }
     }
 
@@ -371,6 +385,7 @@ impl<T: Sample> Field<'_, T> {
         n: Point2,
         threshold: f64,
         steps: usize,
+        at_p: Option<f64>,
     ) -> Option<f64> {
         // (small integers: through i32, the cheap conversion; the same values)
         let s0 = f64::from(steps as i32);
@@ -385,7 +400,10 @@ impl<T: Sample> Field<'_, T> {
                 None
             }
         };
-        let mut left = self.profile_at::<INSIDE>(p, n, t(steps)) - threshold;
+        let mut left = match at_p {
+            Some(v) => v,
+            None => self.profile_at::<INSIDE>(p, n, t(steps)),
+        } - threshold;
         let (mut middle, mut right) = (left, 0.0);
         for k in 0..steps {
             let i = steps - 1 - k;
@@ -480,7 +498,10 @@ impl<T: Sample> Field<'_, T> {
             return p;
         }
         const W: f64 = PROFILE_HALF;
-        let (lo, hi) = ([p[0] - W * n[0], p[1] - W * n[1]], [p[0] + W * n[0], p[1] + W * n[1]]);
+        let (lo, hi) = (
+            [p[0] - W * n[0], p[1] - W * n[1]],
+            [p[0] + W * n[0], p[1] + W * n[1]],
+        );
         let (t, ends) = if inside {
             (
                 patch.integral_offset(p, n, dark, bright),
@@ -629,6 +650,18 @@ fn bilinear_gradient(g: [[f64; 2]; 4], fx: f64, fy: f64) -> [f64; 2] {
         out[k] = top * (1.0 - fy) + bottom * fy;
     }
     out
+}
+
+/// `g/|g|`, or `fallback()` where `|g| < floor`.
+#[inline(always)]
+fn unit_or(g: [f64; 2], floor: f64, fallback: impl FnOnce() -> Point2) -> Point2 {
+    let norm = (g[0] * g[0] + g[1] * g[1]).sqrt();
+    if norm < floor {
+        fallback()
+    } else {
+        let n = norm.max(1e-12);
+        [g[0] / n, g[1] / n]
+    }
 }
 
 /// `g/|g|`, or `fallback` where `|g| < floor`.
@@ -911,17 +944,18 @@ fn drop_duplicates(points: &mut Vec<Point2>) {
     points.truncate(kept);
 }
 
-/// The contour's geometric normals from `p[i+2] − p[i−2]`.
-fn geometric_normals(points: &[Point2]) -> Vec<Point2> {
-    let n = points.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (points[(i + 2 * n - 2) % n], points[(i + 2) % n]);
-            let t = [b[0] - a[0], b[1] - a[1]];
-            let len = (t[0] * t[0] + t[1] * t[1]).sqrt().max(1e-12);
-            [t[1] / len, -t[0] / len]
-        })
-        .collect()
+/// The geometric normal of the closed pixel chain `pixels` at `i`, from
+/// `p[i+2] − p[i−2]` (computed where the gradient is too weak to give one).
+fn geometric_normal(pixels: &[[i32; 2]], i: usize) -> Point2 {
+    let n = pixels.len();
+    let at = |k: usize| {
+        let q = pixels[k % n];
+        [f64::from(q[0]), f64::from(q[1])]
+    };
+    let (a, b) = (at(i + 2 * n - 2), at(i + 2));
+    let t = [b[0] - a[0], b[1] - a[1]];
+    let len = (t[0] * t[0] + t[1] * t[1]).sqrt().max(1e-12);
+    [t[1] / len, -t[0] / len]
 }
 
 impl ContourExtractor {
@@ -1117,7 +1151,6 @@ impl ContourExtractor {
         let mut refined = 0.0;
         if o.refinement != Refinement::None {
             let floor = 0.02 * (bright - dark);
-            let fallback = geometric_normals(&points);
             let mut ok = vec![false; points.len()];
             // re-sampled before the integral steps: the crossings only place the
             // vertices within the steps' reach, and one search does
@@ -1125,9 +1158,12 @@ impl ContourExtractor {
             for (i, (p, q)) in points.iter_mut().zip(&boundary).enumerate() {
                 // at a pixel centre the bilinear gradient is that pixel's (the border
                 // pixels are inside the image: checked above)
-                let g = field.scharr(q[0] as usize, q[1] as usize);
-                let n1 = unit(g, floor, fallback[i]);
-                let Some(t1) = field.crossing(*p, n1, threshold, 20) else {
+                let (x, y) = (q[0] as usize, q[1] as usize);
+                let g = field.scharr(x, y);
+                let n1 = unit_or(g, floor, || geometric_normal(&boundary, i));
+                // the profile at the pixel centre is the pixel (the bilinear value there)
+                let centre = f64::from(field.at(x, y));
+                let Some(t1) = field.crossing(*p, n1, threshold, 20, Some(centre)) else {
                     continue;
                 };
                 let first = [p[0] + t1 * n1[0], p[1] + t1 * n1[1]];
@@ -1138,7 +1174,7 @@ impl ContourExtractor {
                 }
                 let g2 = field.gradient_at(first);
                 let n2 = unit(g2, floor, n1);
-                match field.crossing(first, n2, threshold, 8) {
+                match field.crossing(first, n2, threshold, 8, None) {
                     Some(t2) => {
                         *p = [first[0] + t2 * n2[0], first[1] + t2 * n2[1]];
                         ok[i] = true;
@@ -1399,6 +1435,10 @@ mod tests {
         );
     }
 
+    /// The RMS distance to the polygon of 8 blobs of about 150 px radius at
+    /// 640×480, sharp and blurred by 1 and 2 px (a quick accuracy check next to
+    /// `extraction_loop`): `cargo test --release -p fsvs-core --lib -- --ignored
+    /// extraction_accuracy --nocapture`.
     #[test]
     #[ignore]
     fn extraction_accuracy() {
@@ -1406,8 +1446,16 @@ mod tests {
             let (mut sum, mut n, mut worst) = (0.0, 0usize, 0.0f64);
             for k in 0..8 {
                 let f = k as f64;
-                let poly = blob(320.0 + 7.3 * f.sin(), 240.0 + 5.1 * (1.7 * f).cos(), 140.0 + 3.0 * f, 500 + 37 * k);
-                let ro = RenderOptions { blur_sigma: blur, ..Default::default() };
+                let poly = blob(
+                    320.0 + 7.3 * f.sin(),
+                    240.0 + 5.1 * (1.7 * f).cos(),
+                    140.0 + 3.0 * f,
+                    500 + 37 * k,
+                );
+                let ro = RenderOptions {
+                    blur_sigma: blur,
+                    ..Default::default()
+                };
                 let image = render_polygons(&[&poly], 640, 480, &ro, None).unwrap();
                 let view = ImageView::contiguous(&image, 640, 480).unwrap();
                 let out = extract_outline(view, &ExtractOptions::default()).unwrap();
@@ -1418,7 +1466,10 @@ mod tests {
                 }
                 n += out.points.len();
             }
-            println!("blur {blur}: {:.5} px RMS, max {worst:.4}", (sum / n as f64).sqrt());
+            println!(
+                "blur {blur}: {:.5} px RMS, max {worst:.4}",
+                (sum / n as f64).sqrt()
+            );
         }
     }
 
