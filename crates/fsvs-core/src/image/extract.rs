@@ -1474,6 +1474,31 @@ mod tests {
     }
 
     #[test]
+    fn the_avx2_build_gives_the_baseline_outline_bit_for_bit() {
+        // `extract` takes the AVX2 build where the CPU has it; `extract_work` called
+        // here is inlined into this test, compiled for the baseline target
+        for blur in [0.0, 1.0] {
+            let (_, poly) = bench_like_frame();
+            let ro = RenderOptions {
+                blur_sigma: blur,
+                ..Default::default()
+            };
+            let image = render_polygons(&[&poly], 640, 480, &ro, None).unwrap();
+            let view = ImageView::contiguous(&image, 640, 480).unwrap();
+            let o = ExtractOptions::default();
+            let mut extractor = ContourExtractor::new();
+            let fast = extractor.extract(view, &o).unwrap();
+            let field = Field {
+                view,
+                w: 640,
+                h: 480,
+            };
+            let plain = extractor.extract_work(field, &o).unwrap();
+            assert_eq!(fast, plain);
+        }
+    }
+
+    #[test]
     fn the_patch_gradient_and_integral_are_the_pixelwise_ones() {
         // a pseudo-random 16×16 image, random points (every position in a pixel,
         // integers and half-integers included) and directions (axis-aligned included)
