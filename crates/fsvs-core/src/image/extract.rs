@@ -13,13 +13,17 @@
 //!    [`ImageError::BorderContact`].
 //! 5. Refinement: each border pixel moves along the image gradient `g` (Scharr/32,
 //!    bilinear) to the mid-level crossing nearest to it on the bilinear image
-//!    (profile every 1/8 pixel over ±2.5 pixels, then again over ±1 pixel from the
-//!    first estimate). With [`Refinement::Integral`] the crossings are re-sampled
-//!    every `spacing` pixels by arc length and two steps then place each vertex at
-//!    `t_e = ∫_{−w}^{w} a(t) dt − w` along `g`, `a = (I − bright)/(dark − bright)`,
-//!    `w = 1.5` pixels (exact for a straight edge blurred by any symmetric kernel;
-//!    the integral of the bilinear image is computed exactly, cell by cell),
-//!    and a Gaussian of `contour_sigma` pixels along the contour (circular: a
+//!    (profile every 1/8 pixel over ±2.5 pixels; with [`Refinement::Crossing`], or
+//!    without a `spacing`, then again over ±1 pixel from the first estimate). With
+//!    [`Refinement::Integral`] the crossings are re-sampled every `spacing` pixels
+//!    by arc length and one step then places each vertex at
+//!    `t_e = (∫_{−w}^{w} a(t) dt − w)/κ` along `g`, `a = (I − bright)/(dark − bright)`,
+//!    `w = 1.5` pixels (exact for a straight edge blurred by any symmetric kernel
+//!    whose profile is flat at ±w; the integral of the bilinear image is computed
+//!    exactly, cell by cell), `κ = a(−w) − a(w)` clamped to `[½, 1]` (a Newton step:
+//!    the slope of the offset in the edge position, 1 for a sharp edge; for a
+//!    blurred one it replaces the second step of before and lands nearer the fixed
+//!    point), and a Gaussian of `contour_sigma` pixels along the contour (circular: a
 //!    direct convolution up to 4 vertices of σ, else in the Fourier domain,
 //!    `ContourExtractor::smooth_closed`) removes the vertex-to-vertex ripple.
 //! 6. Orientation: positive shoelace area in pixel coordinates, first vertex kept.
@@ -28,9 +32,12 @@
 //! reflects at the border (OpenCV's `BORDER_REFLECT_101`).
 //!
 //! Cost (640×480, a target of about 150 px radius: 888 border pixels, 1970
-//! vertices): the levels and the region scan count runs of 16 equal samples at
-//! once; each integral step reads the 6×6 pixels around its vertex once
-//! (`Patch`, shared by the vertex's two steps) and integrates without branches.
+//! vertices; about 3.8 M instructions): the levels and the region scan skip runs of
+//! 64 or 16 equal samples at once; each integral step reads the 6×8 pixels around
+//! its vertex once (`Patch`, kept while the next vertex needs the same ones) and
+//! walks the pieces of the segment in order. On x86-64 with AVX2 (detected at run
+//! time) the whole extraction is the same code compiled for AVX2: the same results
+//! bit for bit (no fused multiply-adds), fewer instructions.
 
 use num_complex::Complex64;
 use rustfft::FftPlanner;
@@ -234,8 +241,8 @@ impl<T: Sample> Field<'_, T> {
                 let (fx, fy) = (x - xi as f64, y - yi as f64);
                 let (r0, r1) = (self.view.row(y0), self.view.row(y0 + 1));
                 let (a, b) = (&r0[x0..x0 + 2], &r1[x0..x0 + 2]);
-                let top = f64::from(a[0].to_f32()) * (1.0 - fx) + f64::from(a[1].to_f32()) * fx;
-                let bottom = f64::from(b[0].to_f32()) * (1.0 - fx) + f64::from(b[1].to_f32()) * fx;
+                let top = a[0].to_f64() * (1.0 - fx) + a[1].to_f64() * fx;
+                let bottom = b[0].to_f64() * (1.0 - fx) + b[1].to_f64() * fx;
                 return top * (1.0 - fy) + bottom * fy;
             }
         }
@@ -250,15 +257,15 @@ impl<T: Sample> Field<'_, T> {
         let ((xf, xi), (yf, yi)) = (floor_small(x), floor_small(y));
         let (fx, fy) = (x - xf, y - yf);
         let stride = self.view.stride;
-        let at = yi as usize * stride + xi as usize;
-        let Some(s) = self.view.data.get(at..at + stride + 2) else {
+        let at = (yi as usize).wrapping_mul(stride).wrapping_add(xi as usize);
+        let below = at.wrapping_add(stride);
+        let (Some(&[a0, a1]), Some(&[b0, b1])) = (
+            self.view.data.get(at..at.wrapping_add(2)),
+            self.view.data.get(below..below.wrapping_add(2)),
+        ) else {
             return self.sample(x, y);
         };
-        let (a0, a1) = (f64::from(s[0].to_f32()), f64::from(s[1].to_f32()));
-        let (b0, b1) = (
-            f64::from(s[stride].to_f32()),
-            f64::from(s[stride + 1].to_f32()),
-        );
+        let (a0, a1, b0, b1) = (a0.to_f64(), a1.to_f64(), b0.to_f64(), b1.to_f64());
         let top = a0 * (1.0 - fx) + a1 * fx;
         let bottom = b0 * (1.0 - fx) + b1 * fx;
         top * (1.0 - fy) + bottom * fy
@@ -347,18 +354,26 @@ impl<T: Sample> Field<'_, T> {
     /// `t`. The intervals are visited from the middle outwards, each new one needing
     /// one new sample; where the whole segment is inside the image the samples skip
     /// the border handling (the same values).
-    fn crossing(&self, p: Point2, n: Point2, threshold: f64, steps: usize) -> Option<f64> {
+    #[inline(always)]
+    fn crossing(
+        &self,
+        p: Point2,
+        n: Point2,
+        threshold: f64,
+        steps: usize,
+        at_p: Option<f64>,
+    ) -> Option<f64> {
         let steps = steps.min(MAX_CROSSING_STEPS);
         let reach = steps as f64 * CROSSING_STEP;
         let (rx, ry) = (reach * n[0].abs(), reach * n[1].abs());
         let inside = p[0] - rx >= 0.0
             && p[1] - ry >= 0.0
-            && p[0] + rx < (self.w - 1) as f64
-            && p[1] + ry < (self.h - 1) as f64;
+            && p[0] + rx < (self.w - 1) as i64 as f64
+            && p[1] + ry < (self.h - 1) as i64 as f64;
         if inside {
-            self.crossing_with::<true>(p, n, threshold, steps)
+            self.crossing_with::<true>(p, n, threshold, steps, at_p)
         } else {
-            self.crossing_with::<false>(p, n, threshold, steps)
+            self.crossing_with::<false>(p, n, threshold, steps, at_p)
         }
     }
 
@@ -370,18 +385,11 @@ impl<T: Sample> Field<'_, T> {
         n: Point2,
         threshold: f64,
         steps: usize,
+        at_p: Option<f64>,
     ) -> Option<f64> {
         // (small integers: through i32, the cheap conversion; the same values)
-        let t = |i: usize| (f64::from(i as i32) - f64::from(steps as i32)) * CROSSING_STEP;
-        let at = |i: usize| {
-            let (x, y) = (p[0] + t(i) * n[0], p[1] + t(i) * n[1]);
-            let v = if INSIDE {
-                self.sample_inside(x, y)
-            } else {
-                self.sample(x, y)
-            };
-            v - threshold
-        };
+        let s0 = f64::from(steps as i32);
+        let t = |i: usize| (f64::from(i as i32) - s0) * CROSSING_STEP;
         // interval i joins samples i and i + 1; intervals steps − 1 and steps are the
         // two nearest to 0, then steps − 1 − k and steps + k
         let found = |i: usize, a: f64, b: f64| {
@@ -392,17 +400,20 @@ impl<T: Sample> Field<'_, T> {
                 None
             }
         };
-        let (mut left, mut right) = (at(steps), 0.0);
-        let mut middle = left;
+        let mut left = match at_p {
+            Some(v) => v,
+            None => self.profile_at::<INSIDE>(p, n, t(steps)),
+        } - threshold;
+        let (mut middle, mut right) = (left, 0.0);
         for k in 0..steps {
             let i = steps - 1 - k;
-            let a = at(i);
+            let a = self.profile_at::<INSIDE>(p, n, t(i)) - threshold;
             if let Some(t) = found(i, a, left) {
                 return Some(t);
             }
             left = a;
             let i = steps + k;
-            let b = at(i + 1);
+            let b = self.profile_at::<INSIDE>(p, n, t(i + 1)) - threshold;
             if k > 0 {
                 middle = right;
             }
@@ -412,6 +423,40 @@ impl<T: Sample> Field<'_, T> {
             right = b;
         }
         None
+    }
+
+    /// The bilinear image at `p + t·n` ([`Self::sample_inside`] when `INSIDE`).
+    #[inline(always)]
+    fn profile_at<const INSIDE: bool>(&self, p: Point2, n: Point2, t: f64) -> f64 {
+        let (x, y) = (p[0] + t * n[0], p[1] + t * n[1]);
+        if INSIDE {
+            self.sample_inside(x, y)
+        } else {
+            self.sample(x, y)
+        }
+    }
+
+    /// [`Patch::gradient`] at `p` read straight from the image (the 4×4 pixels
+    /// `⌊p⌋ − 1 … ⌊p⌋ + 2` it uses; the same values), or [`Self::gradient`] near the
+    /// image border.
+    #[inline(always)]
+    fn gradient_at(&self, p: Point2) -> [f64; 2] {
+        if p[0] >= 2.0 && p[1] >= 2.0 {
+            let (xi, yi) = (p[0] as i64, p[1] as i64);
+            let (x, y) = (xi as usize, yi as usize);
+            if x + 3 < self.w && y + 3 < self.h {
+                let mut v = [[0.0f64; 4]; 4];
+                for (r, out) in v.iter_mut().enumerate() {
+                    let row = &self.view.row(y - 1 + r)[x - 1..x + 3];
+                    for (o, s) in out.iter_mut().zip(row) {
+                        *o = s.to_f64();
+                    }
+                }
+                let (fx, fy) = (p[0] - xi as f64, p[1] - yi as f64);
+                return stencil_gradient(|r, c| v[r - 1][c - 1], fx, fy);
+            }
+        }
+        self.gradient(p)
     }
 
     /// The integral-of-the-profile offset along the unit normal `n` ([`profile_offset`]),
@@ -428,9 +473,12 @@ impl<T: Sample> Field<'_, T> {
 
     /// One integral step at `p`: the unit gradient `n` (none weaker than `floor`:
     /// `p` stays), the offset `t` of [`Self::integral_offset`], and `p + t·n` when
-    /// `|t| ≤ 0.5`. Away from the image border the pixels around `p` are read once
-    /// into `patch` (kept for the next step when it covers its point).
-    #[inline]
+    /// `|t| ≤ 0.5`, where the offset is divided by the slope `κ = a(−w) − a(w)` of
+    /// `t` as a function of the edge position (one Newton step on `t = 0`: the profile
+    /// at the window's ends, clamped to `[½, 1]`; 1 for a sharp edge, whose offset is
+    /// exact without it). Away from the image border the pixels around `p` are read
+    /// once into `patch` (kept for the next step when it covers its point).
+    #[inline(always)]
     fn integral_move(
         &self,
         p: Point2,
@@ -449,11 +497,24 @@ impl<T: Sample> Field<'_, T> {
         if n[0] * n[0] + n[1] * n[1] <= 0.25 {
             return p;
         }
-        let t = if inside {
-            patch.integral_offset(p, n, dark, bright)
+        const W: f64 = PROFILE_HALF;
+        let (lo, hi) = (
+            [p[0] - W * n[0], p[1] - W * n[1]],
+            [p[0] + W * n[0], p[1] + W * n[1]],
+        );
+        let (t, ends) = if inside {
+            (
+                patch.integral_offset(p, n, dark, bright),
+                patch.sample(lo) - patch.sample(hi),
+            )
         } else {
-            self.integral_offset(p, n, dark, bright)
+            (
+                self.integral_offset(p, n, dark, bright),
+                self.sample(lo[0], lo[1]) - self.sample(hi[0], hi[1]),
+            )
         };
+        // κ = a(−w) − a(w) = (I(−w) − I(w))/(dark − bright)
+        let t = t / (ends / (dark - bright)).clamp(0.5, 1.0);
         if t.abs() <= 0.5 {
             [p[0] + t * n[0], p[1] + t * n[1]]
         } else {
@@ -591,6 +652,18 @@ fn bilinear_gradient(g: [[f64; 2]; 4], fx: f64, fy: f64) -> [f64; 2] {
     out
 }
 
+/// `g/|g|`, or `fallback()` where `|g| < floor`.
+#[inline(always)]
+fn unit_or(g: [f64; 2], floor: f64, fallback: impl FnOnce() -> Point2) -> Point2 {
+    let norm = (g[0] * g[0] + g[1] * g[1]).sqrt();
+    if norm < floor {
+        fallback()
+    } else {
+        let n = norm.max(1e-12);
+        [g[0] / n, g[1] / n]
+    }
+}
+
 /// `g/|g|`, or `fallback` where `|g| < floor`.
 #[inline]
 fn unit(g: [f64; 2], floor: f64, fallback: Point2) -> Point2 {
@@ -603,7 +676,8 @@ fn unit(g: [f64; 2], floor: f64, fallback: Point2) -> Point2 {
     }
 }
 
-/// The 6×6 pixels `⌊p⌋ − 2 … ⌊p⌋ + 3` (both axes) as `f64`, row-major: everything
+/// The 6×6 pixels `⌊p⌋ − 2 … ⌊p⌋ + 3` (both axes) as `f64`, row-major in rows of
+/// [`PATCH_STRIDE`] (the rows read 8 pixels, to `⌊p⌋ + 5`: whole vectors): everything
 /// an integral step at `p` reads (the Scharr stencils of the gradient's four pixels
 /// and the cells within 1.5 pixels of `p`).
 struct Patch {
@@ -611,8 +685,14 @@ struct Patch {
     oy: usize,
     /// Whether `v` holds the pixels (false: not loaded, or near the image border).
     valid: bool,
-    v: [f64; 36],
+    v: [f64; 6 * PATCH_STRIDE],
 }
+
+/// Row length of a [`Patch`].
+const PATCH_STRIDE: usize = 8;
+
+/// The largest cell index in a [`Patch`] (the cell's four pixels within it).
+const PATCH_LAST_CELL: usize = 4 * PATCH_STRIDE + 6;
 
 impl Patch {
     /// An empty patch.
@@ -621,20 +701,20 @@ impl Patch {
             ox: 0,
             oy: 0,
             valid: false,
-            v: [0.0; 36],
+            v: [0.0; 6 * PATCH_STRIDE],
         }
     }
 
     /// Reads the patch around `p` unless it holds it already; false near the image
     /// border (no patch).
-    #[inline]
+    #[inline(always)]
     fn load<T: Sample>(&mut self, field: &Field<'_, T>, p: Point2) -> bool {
         if !(p[0] >= 2.0 && p[1] >= 2.0) {
             self.valid = false;
             return false;
         }
         let (x, y) = (p[0] as i64 as usize, p[1] as i64 as usize);
-        if x + 3 >= field.w || y + 3 >= field.h {
+        if x + PATCH_STRIDE - 2 > field.w || y + 3 >= field.h {
             self.valid = false;
             return false;
         }
@@ -642,10 +722,13 @@ impl Patch {
         if self.valid && (ox, oy) == (self.ox, self.oy) {
             return true;
         }
-        for (r, out) in self.v.chunks_exact_mut(6).enumerate() {
-            let row = &field.view.row(oy + r)[ox..ox + 6];
-            for (o, s) in out.iter_mut().zip(row) {
-                *o = f64::from(s.to_f32());
+        for (r, out) in self.v.chunks_exact_mut(PATCH_STRIDE).enumerate() {
+            let row = &field.view.row(oy + r)[ox..];
+            if let (Ok(out), Some(Ok(row))) = (
+                <&mut [f64; PATCH_STRIDE]>::try_from(out),
+                row.get(..PATCH_STRIDE).map(<&[T; PATCH_STRIDE]>::try_from),
+            ) {
+                *out = row.map(|s| s.to_f64());
             }
         }
         (self.ox, self.oy, self.valid) = (ox, oy, true);
@@ -659,31 +742,37 @@ impl Patch {
     /// over the rows `r = 1…4` with
     /// `wy = [3(1 − fy), 10(1 − fy) + 3fy, 3(1 − fy) + 10fy, 3fy]`, and `gy` the
     /// same with rows and columns swapped (the same gradient up to rounding).
-    #[inline]
+    #[inline(always)]
     fn gradient(&self, p: Point2) -> [f64; 2] {
         let (xi, yi) = (p[0] as i64, p[1] as i64);
         let (fx, fy) = (p[0] - xi as f64, p[1] - yi as f64);
-        let (gx, gy) = (1.0 - fx, 1.0 - fy);
-        let v = |r: usize, c: usize| self.v[6 * r + c];
-        let weights = |f: f64, g: f64| [3.0 * g, 10.0 * g + 3.0 * f, 3.0 * g + 10.0 * f, 3.0 * f];
-        let (wx, wy) = (weights(fx, gx), weights(fy, gy));
-        let (mut sx, mut sy) = (0.0, 0.0);
-        for k in 0..4 {
-            let i = k + 1;
-            sx += wy[k] * (gx * (v(i, 3) - v(i, 1)) + fx * (v(i, 4) - v(i, 2)));
-            sy += wx[k] * (gy * (v(3, i) - v(1, i)) + fy * (v(4, i) - v(2, i)));
-        }
-        [sx / 32.0, sy / 32.0]
+        stencil_gradient(|r, c| self.v[PATCH_STRIDE * r + c], fx, fy)
     }
 
-    /// [`profile_offset`] from the patch, without branches: the cuts of both axes
-    /// (3 each, the missing ones at `W`) sorted by a 6-input network, then the 7
-    /// pieces between `−W`, the cuts and `W`, each in the cell of its middle (the
-    /// empty pieces at `W` add nothing). The same integral up to rounding.
+    /// The bilinear image at `q`, within 2 pixels of the point the patch was loaded
+    /// for ([`Field::sample`]).
     #[inline]
+    fn sample(&self, q: Point2) -> f64 {
+        let (qx, qy) = (q[0] - self.ox as f64, q[1] - self.oy as f64);
+        let ((xf, xi), (yf, yi)) = (floor_small(qx), floor_small(qy));
+        let (fx, fy) = (qx - xf, qy - yf);
+        let at = ((PATCH_STRIDE as i64 * yi + xi).clamp(0, PATCH_LAST_CELL as i64)) as usize;
+        let c = &self.v[at..at + PATCH_STRIDE + 2];
+        let top = c[0] * (1.0 - fx) + c[1] * fx;
+        let bottom = c[PATCH_STRIDE] * (1.0 - fx) + c[PATCH_STRIDE + 1] * fx;
+        top * (1.0 - fy) + bottom * fy
+    }
+
+    /// [`profile_offset`] from the patch: the cuts of each axis (at most 3, in
+    /// increasing `t`, computed without branches), then the pieces between `−W`, the
+    /// cuts and `W` in increasing `t` (the two axes' cuts merged as they come), each
+    /// in the cell of its middle. The same integral up to rounding.
+    #[inline(always)]
     fn integral_offset(&self, p: Point2, n: Point2, dark: f64, bright: f64) -> f64 {
         const W: f64 = PROFILE_HALF;
-        let mut cuts = [W; 6];
+        // per axis the cuts strictly inside the segment, then `W`
+        let mut cuts = [[W; 4]; 2];
+        let mut count = 0usize;
         for axis in 0..2 {
             let (pc, nc) = (p[axis], n[axis]);
             let a = nc.abs();
@@ -705,45 +794,58 @@ impl Patch {
             let dt = step * inv;
             for i in 0..3 {
                 let t = t0 + dt * i as f64;
-                cuts[3 * axis + i] = if t < W { t } else { W };
+                let inside = t < W;
+                cuts[axis][i] = if inside { t } else { W };
+                count += usize::from(inside);
             }
         }
-        let c = sort6(cuts);
-        // 8 pieces (the last one empty) in passes over arrays: the arithmetic passes
-        // vectorize, the cell reads are a gather
-        let b = [-W, c[0], c[1], c[2], c[3], c[4], c[5], W, W];
         let (px, py) = (p[0] - self.ox as f64, p[1] - self.oy as f64);
         let nxy = n[0] * n[1] / 12.0;
         const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵², as in floor_small
-        let (mut d, mut fx, mut fy, mut cell) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
-        for k in 0..8 {
-            d[k] = b[k + 1] - b[k];
-            let tm = 0.5 * (b[k] + b[k + 1]);
-            // patch coordinates of the middle: within 0.5 … 5.5 (|t| ≤ 1.5)
+        let (mut i, mut j) = (0usize, 0usize);
+        let (mut t0, mut total) = (-W, 0.0);
+        for _ in 0..=count {
+            // the next cut of either axis (`W` after the last one)
+            let (a, b) = (cuts[0][i & 3], cuts[1][j & 3]);
+            let take_x = a <= b;
+            let t1 = if take_x { a } else { b };
+            i += usize::from(take_x);
+            j += usize::from(!take_x);
+            let d = t1 - t0;
+            let tm = 0.5 * (t0 + t1);
+            // patch coordinates of the middle: within 0.5 … 4.5 (|t| ≤ 1.5)
             let (qx, qy) = (px + tm * n[0], py + tm * n[1]);
-            let (ix, iy) = (((qx - 0.5) + MAGIC) - MAGIC, ((qy - 0.5) + MAGIC) - MAGIC);
-            fx[k] = qx - ix;
-            fy[k] = qy - iy;
-            // the cell's index in the patch, an exact small integer, in the low bits
-            cell[k] = (iy * 6.0 + ix) + MAGIC;
-        }
-        let (mut v00, mut bx, mut cy, mut e) = ([0.0; 8], [0.0; 8], [0.0; 8], [0.0; 8]);
-        for k in 0..8 {
-            let at = (cell[k].to_bits() as u32 as usize).min(28);
-            let c = &self.v[at..at + 8];
-            v00[k] = c[0];
-            bx[k] = c[1] - c[0];
-            cy[k] = c[6] - c[0];
-            e[k] = c[7] - c[1] - c[6] + c[0];
-        }
-        let mut total = 0.0;
-        for k in 0..8 {
-            let dk = d[k];
-            total += dk
-                * (v00[k] + bx[k] * fx[k] + cy[k] * fy[k] + e[k] * (fx[k] * fy[k] + nxy * dk * dk));
+            let (rx, ry) = ((qx - 0.5) + MAGIC, (qy - 0.5) + MAGIC);
+            let (ix, iy) = (rx - MAGIC, ry - MAGIC);
+            let (fx, fy) = (qx - ix, qy - iy);
+            // the cell's index in the patch (exact small integers in the low bits)
+            let at = ((ry.to_bits() as u32 as usize) * PATCH_STRIDE
+                + (rx.to_bits() as u32 as usize))
+                .min(PATCH_LAST_CELL);
+            let c = &self.v[at..at + PATCH_STRIDE + 2];
+            let (c0, c1, c2, c3) = (c[0], c[1], c[PATCH_STRIDE], c[PATCH_STRIDE + 1]);
+            let (bx, cy, e) = (c1 - c0, c2 - c0, c3 - c1 - c2 + c0);
+            total += d * (c0 + bx * fx + cy * fy + e * (fx * fy + nxy * d * d));
+            t0 = t1;
         }
         (total - 2.0 * W * bright) / (dark - bright) - W
     }
+}
+
+/// [`Patch::gradient`]'s separable 4×4 stencil on the pixels `v(r, c)`, rows and
+/// columns `1..=4` (`⌊p⌋` is `(2, 2)`), at the fractions `fx`, `fy` of `p`.
+#[inline(always)]
+fn stencil_gradient(v: impl Fn(usize, usize) -> f64, fx: f64, fy: f64) -> [f64; 2] {
+    let (gx, gy) = (1.0 - fx, 1.0 - fy);
+    let weights = |f: f64, g: f64| [3.0 * g, 10.0 * g + 3.0 * f, 3.0 * g + 10.0 * f, 3.0 * f];
+    let (wx, wy) = (weights(fx, gx), weights(fy, gy));
+    let (mut sx, mut sy) = (0.0, 0.0);
+    for k in 0..4 {
+        let i = k + 1;
+        sx += wy[k] * (gx * (v(i, 3) - v(i, 1)) + fx * (v(i, 4) - v(i, 2)));
+        sy += wx[k] * (gy * (v(3, i) - v(1, i)) + fy * (v(4, i) - v(2, i)));
+    }
+    [sx / 32.0, sy / 32.0]
 }
 
 /// `(⌊v⌋, ⌊v⌋ as an integer)` for `|v| < 2³¹` without a library call or a saturating
@@ -757,31 +859,64 @@ fn floor_small(v: f64) -> (f64, i64) {
     (r - MAGIC, i64::from(r.to_bits() as u32 as i32))
 }
 
-/// The 6 values sorted (an optimal 12-comparator network of branch-free
-/// `minsd`/`maxsd`; no NaN).
+/// The integral step ([`Field::integral_move`]) of every usable vertex.
 #[inline(always)]
-fn sort6(v: [f64; 6]) -> [f64; 6] {
-    let [mut a, mut b, mut c, mut d, mut e, mut f] = v;
-    macro_rules! cmp {
-        ($x:ident, $y:ident) => {
-            let (lo, hi) = if $x < $y { ($x, $y) } else { ($y, $x) };
-            $x = lo;
-            $y = hi;
-        };
+fn integral_pass<T: Sample>(
+    field: &Field<'_, T>,
+    points: &mut [Point2],
+    usable: &[bool],
+    floor: f64,
+    dark: f64,
+    bright: f64,
+) {
+    let mut patch = Patch::new();
+    for (p, &u) in points.iter_mut().zip(usable) {
+        if u {
+            *p = field.integral_move(*p, &mut patch, floor, dark, bright);
+        }
     }
-    cmp!(a, f);
-    cmp!(b, d);
-    cmp!(c, e);
-    cmp!(b, c);
-    cmp!(d, e);
-    cmp!(a, d);
-    cmp!(c, f);
-    cmp!(a, b);
-    cmp!(c, d);
-    cmp!(e, f);
-    cmp!(b, c);
-    cmp!(d, e);
-    [a, b, c, d, e, f]
+}
+
+/// `count` points uniformly spaced in arc length along the closed polyline `points`,
+/// from its first vertex (`contour::resample`'s rule, the segment lengths by a square
+/// root instead of `hypot`: the coordinates are small); `None` for a degenerate one.
+fn resample_closed(points: &[Point2], count: usize) -> Option<Vec<Point2>> {
+    let m = points.len();
+    if m < contour::MIN_POINTS || count < contour::MIN_POINTS {
+        return None;
+    }
+    if !points.iter().all(|p| p[0].is_finite() && p[1].is_finite()) {
+        return None;
+    }
+    let length = |i: usize| {
+        let (a, b) = (points[i], points[(i + 1) % m]);
+        let d = [b[0] - a[0], b[1] - a[1]];
+        (d[0] * d[0] + d[1] * d[1]).sqrt()
+    };
+    let lengths: Vec<f64> = (0..m).map(length).collect();
+    let perimeter: f64 = lengths.iter().sum();
+    if !(perimeter > 0.0) {
+        return None;
+    }
+    let step = perimeter / count as f64;
+    let (mut i, mut start, mut len) = (0usize, 0.0, lengths[0]);
+    let mut out = Vec::with_capacity(count);
+    for j in 0..count {
+        let target = j as f64 * step;
+        while i + 1 < m && start + len < target {
+            start += len;
+            i += 1;
+            len = lengths[i];
+        }
+        let (a, b) = (points[i], points[(i + 1) % m]);
+        let t = if len > 0.0 {
+            ((target - start) / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        out.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+    }
+    Some(out)
 }
 
 /// `points` without the vertices that repeat their successor (closed, 1e-6 pixels).
@@ -790,34 +925,37 @@ fn drop_duplicates(points: &mut Vec<Point2>) {
     if n < 2 {
         return;
     }
-    let keep: Vec<bool> = (0..n)
-        .map(|i| {
-            let (a, b) = (points[i], points[(i + 1) % n]);
-            {
-                let d = [a[0] - b[0], a[1] - b[1]];
-                d[0] * d[0] + d[1] * d[1] > 1e-12
-            }
-        })
-        .collect();
-    let mut k = 0;
-    points.retain(|_| {
-        let r = keep[k];
-        k += 1;
-        r
-    });
+    let distinct = |a: Point2, b: Point2| {
+        let d = [a[0] - b[0], a[1] - b[1]];
+        d[0] * d[0] + d[1] * d[1] > 1e-12
+    };
+    // in place: vertex i is compared with vertex i + 1 before either moves (the
+    // write position never passes the read one), the last with the first as it was
+    let first = points[0];
+    let mut kept = 0;
+    for i in 0..n {
+        let next = if i + 1 < n { points[i + 1] } else { first };
+        let p = points[i];
+        if distinct(p, next) {
+            points[kept] = p;
+            kept += 1;
+        }
+    }
+    points.truncate(kept);
 }
 
-/// The contour's geometric normals from `p[i+2] − p[i−2]`.
-fn geometric_normals(points: &[Point2]) -> Vec<Point2> {
-    let n = points.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (points[(i + 2 * n - 2) % n], points[(i + 2) % n]);
-            let t = [b[0] - a[0], b[1] - a[1]];
-            let len = (t[0] * t[0] + t[1] * t[1]).sqrt().max(1e-12);
-            [t[1] / len, -t[0] / len]
-        })
-        .collect()
+/// The geometric normal of the closed pixel chain `pixels` at `i`, from
+/// `p[i+2] − p[i−2]` (computed where the gradient is too weak to give one).
+fn geometric_normal(pixels: &[[i32; 2]], i: usize) -> Point2 {
+    let n = pixels.len();
+    let at = |k: usize| {
+        let q = pixels[k % n];
+        [f64::from(q[0]), f64::from(q[1])]
+    };
+    let (a, b) = (at(i + 2 * n - 2), at(i + 2));
+    let t = [b[0] - a[0], b[1] - a[1]];
+    let len = (t[0] * t[0] + t[1] * t[1]).sqrt().max(1e-12);
+    [t[1] / len, -t[0] / len]
 }
 
 impl ContourExtractor {
@@ -868,17 +1006,49 @@ impl ContourExtractor {
             ) {
                 Err(e) => Err(e.into()),
                 Ok(()) => match ImageView::contiguous(&smoothed, w, h) {
-                    Ok(view) => self.extract_work(Field { view, w, h }, options),
+                    Ok(view) => self.extract_dispatch(Field { view, w, h }, options),
                     Err(e) => Err(e),
                 },
             }
         } else {
-            self.extract_work(Field { view: image, w, h }, options)
+            self.extract_dispatch(Field { view: image, w, h }, options)
         };
         self.smoothed = smoothed;
         result
     }
 
+    /// [`Self::extract_work`]; on x86-64 with AVX2 the same code compiled for it
+    /// (shorter vector code; no fused multiply-adds, so the same results bit for bit).
+    fn extract_dispatch<T: Sample>(
+        &mut self,
+        field: Field<'_, T>,
+        o: &ExtractOptions,
+    ) -> Result<Outline, ImageError> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above).
+                return unsafe { self.extract_avx2(field, o) };
+            }
+        }
+        self.extract_work(field, o)
+    }
+
+    /// [`Self::extract_work`] compiled with AVX2.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn extract_avx2<T: Sample>(
+        &mut self,
+        field: Field<'_, T>,
+        o: &ExtractOptions,
+    ) -> Result<Outline, ImageError> {
+        self.extract_work(field, o)
+    }
+
+    #[inline(always)]
     fn extract_work<T: Sample>(
         &mut self,
         field: Field<'_, T>,
@@ -987,25 +1157,30 @@ impl ContourExtractor {
         let mut refined = 0.0;
         if o.refinement != Refinement::None {
             let floor = 0.02 * (bright - dark);
-            let fallback = geometric_normals(&points);
             let mut ok = vec![false; points.len()];
-            let mut patch = Patch::new();
+            // re-sampled before the integral steps: the crossings only place the
+            // vertices within the steps' reach, and one search does
+            let once = o.refinement == Refinement::Integral && o.spacing.is_some();
             for (i, (p, q)) in points.iter_mut().zip(&boundary).enumerate() {
                 // at a pixel centre the bilinear gradient is that pixel's (the border
                 // pixels are inside the image: checked above)
-                let g = field.scharr(q[0] as usize, q[1] as usize);
-                let n1 = unit(g, floor, fallback[i]);
-                let Some(t1) = field.crossing(*p, n1, threshold, 20) else {
+                let (x, y) = (q[0] as usize, q[1] as usize);
+                let g = field.scharr(x, y);
+                let n1 = unit_or(g, floor, || geometric_normal(&boundary, i));
+                // the profile at the pixel centre is the pixel (the bilinear value there)
+                let centre = f64::from(field.at(x, y));
+                let Some(t1) = field.crossing(*p, n1, threshold, 20, Some(centre)) else {
                     continue;
                 };
                 let first = [p[0] + t1 * n1[0], p[1] + t1 * n1[1]];
-                let g2 = if patch.load(&field, first) {
-                    patch.gradient(first)
-                } else {
-                    field.gradient(first)
-                };
+                if once {
+                    *p = first;
+                    ok[i] = true;
+                    continue;
+                }
+                let g2 = field.gradient_at(first);
                 let n2 = unit(g2, floor, n1);
-                match field.crossing(first, n2, threshold, 8) {
+                match field.crossing(first, n2, threshold, 8, None) {
                     Some(t2) => {
                         *p = [first[0] + t2 * n2[0], first[1] + t2 * n2[1]];
                         ok[i] = true;
@@ -1029,26 +1204,24 @@ impl ContourExtractor {
                         points.clone()
                     };
                     drop_duplicates(&mut kept);
-                    let perimeter: f64 = (0..kept.len())
-                        .map(|i| {
-                            let (a, b) = (kept[i], kept[(i + kept.len() - 1) % kept.len()]);
-                            ((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1])).sqrt()
-                        })
+                    let length = |a: Point2, b: Point2| {
+                        ((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1])).sqrt()
+                    };
+                    // the closing segment first, then the others in order
+                    let closing = match (kept.first(), kept.last()) {
+                        (Some(&a), Some(&b)) => length(a, b),
+                        _ => 0.0,
+                    };
+                    let perimeter: f64 = std::iter::once(closing)
+                        .chain(kept.windows(2).map(|w| length(w[1], w[0])))
                         .sum();
                     let count = ((perimeter / spacing).round() as usize).max(8);
-                    points = contour::resample(&kept, count).map_err(|e| {
-                        ImageError::NoContour(format!("the target contour is degenerate: {e}"))
+                    points = resample_closed(&kept, count).ok_or_else(|| {
+                        ImageError::NoContour("the target contour is degenerate".to_string())
                     })?;
                     usable = vec![true; points.len()];
                 }
-                // the two steps of each vertex in turn (a vertex's steps depend on
-                // nothing but its own position)
-                for (p, &u) in points.iter_mut().zip(&usable) {
-                    if u {
-                        let q = field.integral_move(*p, &mut patch, floor, dark, bright);
-                        *p = field.integral_move(q, &mut patch, floor, dark, bright);
-                    }
-                }
+                integral_pass(&field, &mut points, &usable, floor, dark, bright);
                 if let Some(spacing) = o.spacing {
                     if o.contour_sigma > 0.0 {
                         self.smooth_closed(&mut points, o.contour_sigma / spacing);
@@ -1091,6 +1264,7 @@ impl ContourExtractor {
     /// vertices, in the Fourier domain: `Z_k ← Z_k·exp(−½(2πkσ/n)²)`. The two differ
     /// by the aliasing of the sampled kernel near the vertex rate (the gain at
     /// `k = n/2`: 0.014 instead of 0.007 for σ = 1), well below 10⁻³ pixels here.
+    #[inline(always)]
     fn smooth_closed(&mut self, points: &mut [Point2], sigma: f64) {
         let n = points.len();
         if n == 0 {
@@ -1270,6 +1444,69 @@ mod tests {
         );
     }
 
+    /// The RMS distance to the polygon of 8 blobs of about 150 px radius at
+    /// 640×480, sharp and blurred by 1 and 2 px (a quick accuracy check next to
+    /// `extraction_loop`): `cargo test --release -p fsvs-core --lib -- --ignored
+    /// extraction_accuracy --nocapture`.
+    #[test]
+    #[ignore]
+    fn extraction_accuracy() {
+        for blur in [0.0, 1.0, 2.0] {
+            let (mut sum, mut n, mut worst) = (0.0, 0usize, 0.0f64);
+            for k in 0..8 {
+                let f = k as f64;
+                let poly = blob(
+                    320.0 + 7.3 * f.sin(),
+                    240.0 + 5.1 * (1.7 * f).cos(),
+                    140.0 + 3.0 * f,
+                    500 + 37 * k,
+                );
+                let ro = RenderOptions {
+                    blur_sigma: blur,
+                    ..Default::default()
+                };
+                let image = render_polygons(&[&poly], 640, 480, &ro, None).unwrap();
+                let view = ImageView::contiguous(&image, 640, 480).unwrap();
+                let out = extract_outline(view, &ExtractOptions::default()).unwrap();
+                for &q in &out.points {
+                    let d = distance_to(&poly, q);
+                    sum += d * d;
+                    worst = worst.max(d);
+                }
+                n += out.points.len();
+            }
+            println!(
+                "blur {blur}: {:.5} px RMS, max {worst:.4}",
+                (sum / n as f64).sqrt()
+            );
+        }
+    }
+
+    #[test]
+    fn the_avx2_build_gives_the_baseline_outline_bit_for_bit() {
+        // `extract` takes the AVX2 build where the CPU has it; `extract_work` called
+        // here is inlined into this test, compiled for the baseline target
+        for blur in [0.0, 1.0] {
+            let (_, poly) = bench_like_frame();
+            let ro = RenderOptions {
+                blur_sigma: blur,
+                ..Default::default()
+            };
+            let image = render_polygons(&[&poly], 640, 480, &ro, None).unwrap();
+            let view = ImageView::contiguous(&image, 640, 480).unwrap();
+            let o = ExtractOptions::default();
+            let mut extractor = ContourExtractor::new();
+            let fast = extractor.extract(view, &o).unwrap();
+            let field = Field {
+                view,
+                w: 640,
+                h: 480,
+            };
+            let plain = extractor.extract_work(field, &o).unwrap();
+            assert_eq!(fast, plain);
+        }
+    }
+
     #[test]
     fn the_patch_gradient_and_integral_are_the_pixelwise_ones() {
         // a pseudo-random 16×16 image, random points (every position in a pixel,
@@ -1286,7 +1523,7 @@ mod tests {
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
         for trial in 0..2000 {
-            let mut p = [3.0 + 9.0 * next(), 3.0 + 9.0 * next()];
+            let mut p = [3.0 + 7.0 * next(), 3.0 + 7.0 * next()];
             if trial % 7 == 0 {
                 p[trial % 2] = p[trial % 2].round();
             } else if trial % 11 == 0 {

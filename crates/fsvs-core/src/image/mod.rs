@@ -72,6 +72,12 @@ impl ImageError {
 pub trait Sample: Copy + Send + Sync + 'static {
     /// The sample as a float.
     fn to_f32(self) -> f32;
+    /// The sample as an `f64` (the value of [`Self::to_f32`]; one conversion for the
+    /// integer types).
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self.to_f32())
+    }
     /// Whether every value of the type is finite (integers: always).
     const ALWAYS_FINITE: bool;
     /// Number of distinct values of an integer type (`u8`: 256, `u16`: 65536); 0 for floats.
@@ -94,6 +100,10 @@ impl Sample for u8 {
     fn to_f32(self) -> f32 {
         f32::from(self)
     }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
     const ALWAYS_FINITE: bool = true;
     const LEVELS: usize = 256;
     #[inline(always)]
@@ -103,16 +113,13 @@ impl Sample for u8 {
     #[inline]
     fn same_value(values: &[Self]) -> bool {
         let first = values.first().copied().unwrap_or(0);
-        // 16 bytes as two words against the first byte repeated
-        if let (Some(a), Some(b)) = (values.get(..8), values.get(8..16)) {
-            if let (Ok(a), Ok(b)) = (<[u8; 8]>::try_from(a), <[u8; 8]>::try_from(b)) {
-                if values.len() == 16 {
-                    let f = u64::from(first) * 0x0101_0101_0101_0101;
-                    return ((u64::from_le_bytes(a) ^ f) | (u64::from_le_bytes(b) ^ f)) == 0;
-                }
-            }
-        }
-        values.iter().fold(0u8, |diff, &v| diff | (v ^ first)) == 0
+        // 8 bytes at a time against the first byte repeated
+        let f = u64::from(first) * 0x0101_0101_0101_0101;
+        let mut words = values.chunks_exact(8);
+        let diff = (&mut words).fold(0u64, |diff, w| {
+            diff | <[u8; 8]>::try_from(w).map_or(u64::MAX, |a| u64::from_le_bytes(a) ^ f)
+        });
+        diff == 0 && words.remainder().iter().all(|&v| v == first)
     }
 }
 
@@ -120,6 +127,10 @@ impl Sample for u16 {
     #[inline(always)]
     fn to_f32(self) -> f32 {
         f32::from(self)
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
     }
     const ALWAYS_FINITE: bool = true;
     const LEVELS: usize = 65536;
