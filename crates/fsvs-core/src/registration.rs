@@ -367,6 +367,30 @@ fn map(h: &[f64; 8], p: Point2) -> Option<(Point2, f64)> {
     ))
 }
 
+/// The 8 entries of `m` before `m₃₃`, row by row (the homography parameters of
+/// `ContourRegistration` when `m₃₃ = 1`).
+fn leading8(m: &Matrix3<f64>) -> [f64; 8] {
+    [
+        m[(0, 0)],
+        m[(0, 1)],
+        m[(0, 2)],
+        m[(1, 0)],
+        m[(1, 1)],
+        m[(1, 2)],
+        m[(2, 0)],
+        m[(2, 1)],
+    ]
+}
+
+/// The parameters of `m / m₃₃` (`h₈ = 1`); `None` when `m₃₃` vanishes next to `‖m‖`.
+fn scaled_params(m: &Matrix3<f64>) -> Option<[f64; 8]> {
+    let w = m[(2, 2)];
+    if !(w.abs() > 1e-9 * m.norm()) {
+        return None;
+    }
+    Some(leading8(&(m / w)))
+}
+
 /// Outcome of refining one candidate.
 #[derive(Debug, Clone, Copy)]
 struct Refined {
@@ -390,6 +414,8 @@ pub struct ContourRegistration {
     /// Its monomials `(x², xy, y², x, y, 1)` (the Gauss–Newton sums).
     dmono: Vec<[f64; 6]>,
     td: Matrix3<f64>,
+    /// `td⁻¹`.
+    td_inv: Matrix3<f64>,
     estimator: ShiftEstimator,
     /// The current contour, oriented like the desired one (`current.len()` points).
     cur: Vec<Point2>,
@@ -429,6 +455,11 @@ impl ContourRegistration {
         let n = desired.len();
         reserve_points("desired", n, PEAK_BYTES_PER_POINT)?;
         let td = normalization(desired);
+        let td_inv = td.try_inverse().ok_or_else(|| {
+            RegistrationError::Geometry(GeometryError::Homography(
+                "degenerate normalization of desired".into(),
+            ))
+        })?;
         let dn: Vec<Point2> = desired.iter().map(|&p| apply(&td, p)).collect();
         let dmono = dn
             .iter()
@@ -441,6 +472,7 @@ impl ContourRegistration {
             dn,
             dmono,
             td,
+            td_inv,
             estimator: ShiftEstimator::new(desired, ShiftMethod::Affine)?,
             cur: Vec::with_capacity(n),
             work: vec![[0.0; 2]; n],
@@ -749,23 +781,7 @@ impl ContourRegistration {
         if !h.iter().all(|v| v.is_finite()) {
             return None;
         }
-        let td_inv = self.td.try_inverse()?;
-        let hn = tc * h * td_inv;
-        let w = hn[(2, 2)];
-        if !(w.abs() > 1e-9 * hn.norm()) {
-            return None;
-        }
-        let hn = hn / w;
-        Some([
-            hn[(0, 0)],
-            hn[(0, 1)],
-            hn[(0, 2)],
-            hn[(1, 0)],
-            hn[(1, 1)],
-            hn[(1, 2)],
-            hn[(2, 0)],
-            hn[(2, 1)],
-        ])
+        scaled_params(&(tc * h * self.td_inv))
     }
 
     /// The homography of the cyclic correspondence `desired[m] ↔ work[(m + s) mod N]`
@@ -984,30 +1000,12 @@ impl ContourRegistration {
         let n = check_plane(normal, distance, "desired_plane", "desired_plane")?;
         let last = self.last.ok_or(RegistrationError::NotRegistered)?;
         let (r0, t0) = decompose_homography(&last.homography, &n, distance)?;
-        let td_inv = self.td.try_inverse().ok_or_else(|| {
-            RegistrationError::Geometry(GeometryError::Homography(
-                "degenerate normalization of desired".into(),
-            ))
-        })?;
+        let td_inv = self.td_inv;
         let nd = n.transpose() / distance;
         // the Hartley-frame parameters (h₈ = 1) of a pose, and the unscaled matrix
         let params = |r: &Matrix3<f64>, t: &Vector3<f64>| -> Option<([f64; 8], Matrix3<f64>)> {
             let m = last.tc * (r + t * nd) * td_inv;
-            let w = m[(2, 2)];
-            if !(w.abs() > 1e-9 * m.norm()) {
-                return None;
-            }
-            let h = [
-                m[(0, 0)] / w,
-                m[(0, 1)] / w,
-                m[(0, 2)] / w,
-                m[(1, 0)] / w,
-                m[(1, 1)] / w,
-                m[(1, 2)] / w,
-                m[(2, 0)] / w,
-                m[(2, 1)] / w,
-            ];
-            Some((h, m))
+            Some((scaled_params(&m)?, m))
         };
         let (mut r, mut t) = (r0, t0);
         let mut mu: f64 = 1e-4;
@@ -1067,16 +1065,7 @@ impl ContourRegistration {
                 let dh = if k < 3 { e.cross_matrix() * ra } else { e * nd };
                 let dm = last.tc * dh * td_inv;
                 let w = m0[(2, 2)];
-                let entries = [
-                    dm[(0, 0)],
-                    dm[(0, 1)],
-                    dm[(0, 2)],
-                    dm[(1, 0)],
-                    dm[(1, 1)],
-                    dm[(1, 2)],
-                    dm[(2, 0)],
-                    dm[(2, 1)],
-                ];
+                let entries = leading8(&dm);
                 for i in 0..8 {
                     g[(i, k)] = (entries[i] - h0[i] * dm[(2, 2)]) / w;
                 }
