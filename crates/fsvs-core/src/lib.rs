@@ -41,6 +41,8 @@ pub mod moments;
 pub mod registration;
 pub mod rotation;
 pub mod shift;
+#[cfg(test)]
+mod test_rng;
 
 /// A 2D point `[x, y]` (normalized image coordinates unless stated otherwise).
 pub type Point2 = [f64; 2];

@@ -1295,13 +1295,8 @@ mod tests {
 
     /// Deterministic noise of `amp` (normalized units) on every coordinate.
     fn jitter(points: &mut [Point2], amp: f64, seed: u64) {
-        let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::test_rng::Lcg::new(seed);
+        let mut next = || rng.unit() - 0.5;
         for p in points.iter_mut() {
             p[0] += 2.0 * amp * next();
             p[1] += 2.0 * amp * next();

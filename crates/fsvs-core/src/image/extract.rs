@@ -1515,13 +1515,8 @@ mod tests {
         let data: Vec<u8> = (0..w * h).map(|i| ((i * 7919 + 13) % 251) as u8).collect();
         let view = ImageView::contiguous(&data, w, h).unwrap();
         let field = Field { view, w, h };
-        let mut state = 7u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::test_rng::Lcg::new(7);
+        let mut next = || rng.unit();
         for trial in 0..2000 {
             let mut p = [3.0 + 7.0 * next(), 3.0 + 7.0 * next()];
             if trial % 7 == 0 {
@@ -1588,13 +1583,8 @@ mod tests {
             let [a, b, c, d] = cell(i as i64, j as i64);
             (a * (1.0 - fx) + b * fx) * (1.0 - fy) + (c * (1.0 - fx) + d * fx) * fy
         };
-        let mut state = 99u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::test_rng::Lcg::new(99);
+        let mut next = || rng.unit();
         for _ in 0..200 {
             let p = [4.0 + 4.0 * next(), 4.0 + 4.0 * next()];
             let angle = std::f64::consts::TAU * next();

@@ -341,15 +341,12 @@ mod tests {
 
     #[test]
     fn otsu_and_medians_match_a_brute_force_on_uint8() {
-        let mut state = 12345u64;
+        let mut rng = crate::test_rng::Lcg::new(12345);
         for trial in 0..20 {
             let (w, h) = (31usize, 17usize);
             let data: Vec<u8> = (0..w * h)
                 .map(|i| {
-                    state = state
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    let noise = ((state >> 33) % 41) as i32 - 20;
+                    let noise = (rng.high() % 41) as i32 - 20;
                     let base = if (i + trial) % 3 == 0 { 60 } else { 190 };
                     (base + noise).clamp(0, 255) as u8
                 })

@@ -420,13 +420,8 @@ mod tests {
     fn chunked_row_scan_matches_the_pixel_predicate() {
         // random blobs of every width, runs ending on and across chunk boundaries
         let (w, h) = (53usize, 37usize);
-        let mut state = 12345u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 33) as u32
-        };
+        let mut rng = crate::test_rng::Lcg::new(12345);
+        let mut next = || rng.high() as u32;
         for trial in 0..20 {
             let density = 2 + trial % 5;
             let data: Vec<u8> = (0..w * h)
