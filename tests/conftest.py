@@ -12,6 +12,9 @@ from __future__ import annotations
 import copy
 import math
 import os
+import subprocess
+import sys
+from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
@@ -285,3 +288,15 @@ def scenario_with(base: dict, **changes: Any) -> dict:
         else:
             data[key] = value
     return data
+
+
+def fsvs_cli(*args: str, cwd: Optional[Path] = None) -> subprocess.CompletedProcess[str]:
+    """``python -m fsvs *args`` in a child process (output captured as text, 300 s)."""
+    return subprocess.run(
+        [sys.executable, "-m", "fsvs", *args],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=cwd,
+        timeout=300,
+    )

@@ -8,7 +8,7 @@ from __future__ import annotations
 import copy
 import pickle
 import threading
-from typing import Any
+from typing import Any, Callable
 
 import fsvs
 import numpy as np
@@ -84,29 +84,41 @@ def test_laws_and_results_pickle_and_deep_copy(make: Any) -> None:
     assert again == shift
 
 
-def test_one_law_shared_by_threads_serializes_its_calls() -> None:
-    n = 4096
+def _blob(n: int) -> np.ndarray:
     t = 2 * np.pi * np.arange(n) / n
     r = 1 + 0.1 * np.cos(2 * t) + 0.08 * np.sin(3 * t) + 0.05 * np.cos(5 * t)
-    desired = 0.1 * np.column_stack([r * np.cos(t), r * np.sin(t)]) + 0.01
-    current = np.roll(desired, 3, axis=0) * 1.02
-    law = fsvs.StraightLineServo(desired, 1.0)
-    expected = fsvs.StraightLineServo(desired, 1.0).velocity(current)
+    return 0.1 * np.column_stack([r * np.cos(t), r * np.sin(t)]) + 0.01
+
+
+def _call_from_threads(
+    call: Callable[[], Any], threads: int, calls: int
+) -> tuple[list[Any], list[BaseException]]:
+    """``call`` made ``calls`` times in each of ``threads`` threads at once: the results
+    and the exceptions raised."""
+    results: list[Any] = []
     errors: list[BaseException] = []
-    results: list[np.ndarray] = []
 
     def work() -> None:
-        for _ in range(10):
+        for _ in range(calls):
             try:
-                results.append(law.velocity(current))
+                results.append(call())
             except BaseException as err:  # noqa: BLE001 - collected for the assertion
                 errors.append(err)
 
-    threads = [threading.Thread(target=work) for _ in range(4)]
-    for th in threads:
+    started = [threading.Thread(target=work) for _ in range(threads)]
+    for th in started:
         th.start()
-    for th in threads:
+    for th in started:
         th.join()
+    return results, errors
+
+
+def test_one_law_shared_by_threads_serializes_its_calls() -> None:
+    desired = _blob(4096)
+    current = np.roll(desired, 3, axis=0) * 1.02
+    law = fsvs.StraightLineServo(desired, 1.0)
+    expected = fsvs.StraightLineServo(desired, 1.0).velocity(current)
+    results, errors = _call_from_threads(lambda: law.velocity(current), 4, 10)
     assert not errors, errors[:3]
     assert len(results) == 40
     assert np.allclose(results[0], expected)
@@ -302,25 +314,10 @@ def test_the_pickled_law_does_not_alias_the_callers_array() -> None:
 
 
 def test_one_registration_shared_by_threads_serializes_its_calls() -> None:
-    n = 2048
-    t = 2 * np.pi * np.arange(n) / n
-    r = 1 + 0.1 * np.cos(2 * t) + 0.08 * np.sin(3 * t) + 0.05 * np.cos(5 * t)
-    desired = 0.1 * np.column_stack([r * np.cos(t), r * np.sin(t)]) + 0.01
+    desired = _blob(2048)
     reg = fsvs.ContourRegistration(desired)
-    errors: list[BaseException] = []
-
-    def work() -> None:
-        for _ in range(5):
-            try:
-                reg.register(np.roll(desired, 3, axis=0) * 1.02)
-            except BaseException as err:  # noqa: BLE001 - collected for the assertion
-                errors.append(err)
-
-    threads = [threading.Thread(target=work) for _ in range(4)]
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join()
+    current = np.roll(desired, 3, axis=0) * 1.02
+    _, errors = _call_from_threads(lambda: reg.register(current), 4, 5)
     assert not errors, errors[:3]
 
 

@@ -19,20 +19,10 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import fsvs_cli
 
 BASE = "paper-fig5-correspondence-free"
 IMAGE_BASE = "paper-fig2-straight-line-5dof"
-
-
-def fsvs_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "fsvs", *args],
-        capture_output=True,
-        text=True,
-        check=False,
-        cwd=cwd,
-        timeout=300,
-    )
 
 
 def builtin_text(name: str) -> str:

@@ -11,8 +11,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +20,7 @@ import pytest
 pin = pytest.importorskip("pinocchio")
 pytest.importorskip("example_robot_data")
 
-from conftest import scenario_with  # noqa: E402
+from conftest import fsvs_cli, scenario_with  # noqa: E402
 from fsvs import pose_to_matrix  # noqa: E402
 from fsvs.config import (  # noqa: E402
     ScenarioError,
@@ -354,12 +352,7 @@ def test_cli_runs_the_arm_scenario_and_reports_the_joint(tmp_path: Path) -> None
     text = builtin_scenario_path(ROBOT_SCENARIO).read_text()
     path = tmp_path / "arm.toml"
     path.write_text(text.replace('method = "straight-line"', 'method = "ibvs"', 1))
-    done = subprocess.run(
-        [sys.executable, "-m", "fsvs", "run", str(path), "--out", str(tmp_path / "out")],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    done = fsvs_cli("run", str(path), "--out", str(tmp_path / "out"))
     assert done.returncode == 1, done.stderr
     assert "joint_limit" in done.stdout and "panda_joint7" in done.stdout
     assert (tmp_path / "out" / "joints.png").exists()

@@ -5,12 +5,11 @@ the arm's kinematics), so it runs with and without the robot extra."""
 from __future__ import annotations
 
 import copy
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import fsvs_cli
 from fsvs.config import ScenarioError, builtin_scenario_path, load_scenario, scenario_from_dict
 from fsvs.config.model import RobotSpec
 
@@ -110,12 +109,7 @@ def test_cli_bad_robot_key_exits_2_naming_file_and_key(
     assert old in text
     path = tmp_path / "bad-arm.toml"
     path.write_text(text.replace(old, new, 1))
-    done = subprocess.run(
-        [sys.executable, "-m", "fsvs", "run", str(path), "--out", str(tmp_path / "out")],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    done = fsvs_cli("run", str(path), "--out", str(tmp_path / "out"))
     assert done.returncode == 2, done.stderr
     assert "Traceback" not in done.stderr
     assert done.stderr.startswith(f"fsvs: error: {path}: {key}: "), done.stderr
